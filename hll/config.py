@@ -405,10 +405,11 @@ class FollowConfig:
     Attributes
     ----------
     distance : float
-        Distance (m) the robot keeps to the leg pair.  The legs are seen to
-        80 cm, and a slow walker (0.05 m/s, the paper's) covers 0.6 m during
-        the two sweeps of a cycle (about 12 s), so the robot closes in to
-        35 cm after every move.
+        Distance (m) from the sonar to the leg pair's centre that the robot
+        aims at for the middle of the next reference sweep.  The legs are
+        seen to 80 cm, and a slow walker (0.05 m/s, the paper's) walks
+        0.4 m during the two 4 s sweeps of a cycle, so the robot closes in
+        after every move.
     k_v, k_omega : float
         Proportional gains (1/s): forward speed per metre of distance error
         and turn rate per radian of bearing.  1/3 s⁻¹ makes the robot reach
@@ -416,19 +417,31 @@ class FollowConfig:
     max_v, max_omega : float
         Speed limits (m/s, rad/s) of the follower's commands.
     sigma_position : float
-        Standard deviation (m) of one leg-centroid position measurement.
+        Standard deviation (m) of one position fix (about the errors of
+        :func:`hll.loop.leg_position` in the simulator: 3-11 cm).
     sigma_velocity : float
         Standard deviation (m/s) of a leg velocity derived from z.
     accel_noise : float
         Square root of the white-acceleration spectral density
-        (m/s^1.5) of the person model: over a 15 s cycle their walking
-        velocity drifts by about accel_noise·√15 ≈ 0.08 m/s.
+        (m/s^1.5) of the person model: over an 11 s cycle their walking
+        velocity drifts by about accel_noise·√11 ≈ 0.03 m/s.  Small: with
+        fixes 4 s apart and 3-11 cm off, a nimbler model turns fix noise
+        into velocity noise that the 6 s look-ahead of the controller
+        multiplies (0.02 and 0.05 lost the person sooner in
+        ``hll experiment table3``).
     max_speed : float
         A leg velocity measurement faster than this (m/s) is discarded as
         an outlier (people walk at up to about 1.5 m/s).
     lost_cycles : int
         Cycles without legs after which the robot stops and the track is
         declared lost.
+    far_range, sigma_far : float
+        A fix whose readings' median range exceeds ``far_range`` (m) is
+        trusted only to ``sigma_far`` (m): near the 80 cm limit the far
+        side of the legs is cut off and the fix falls short.
+    gate : (float, float)
+        Smallest and largest radius (m) of the tracker's gate: legs further
+        than this from where the track predicts them are someone else's.
     move_s : float
         How long (s) the robot drives between two scan pairs; it stands
         still while it sweeps.  The command aims at where the tracker
@@ -440,12 +453,15 @@ class FollowConfig:
     k_omega: float = 1.0 / 3.0
     max_v: float = 0.35
     max_omega: float = 1.0
-    sigma_position: float = 0.03
+    sigma_position: float = 0.08
     sigma_velocity: float = 0.05
-    accel_noise: float = 0.02
+    accel_noise: float = 0.01
     max_speed: float = 1.5
     lost_cycles: int = 3
     move_s: float = 3.0
+    gate: Tuple[float, float] = (0.3, 0.6)
+    far_range: float = 0.65
+    sigma_far: float = 0.25
 
 
 @dataclass(frozen=True)
@@ -654,7 +670,11 @@ class ServoSimConfig:
     start_deg, stop_deg, step_deg : float
         Sweep from ``start_deg`` to ``stop_deg`` (inclusive) in steps of
         ``step_deg`` (degrees, counter-clockwise from the robot's forward
-        axis).  2° gives 91 readings over the paper's 180°.
+        axis).  3° gives 61 readings over the paper's 180° (the paper gives
+        no step): 3.7 s per sweep at 60 ms per ping, against 5.5 s at 2°,
+        so a 0.05 m/s walker moves 0.18 m per sweep instead of 0.27 m,
+        and the follower keeps them in the 80 cm range longer; the 30°
+        cone still covers each point ten times.
     sec_per_60deg : float
         Servo speed (SG90: about 0.1 s per 60°).
     settle_s : float
@@ -670,7 +690,7 @@ class ServoSimConfig:
 
     start_deg: float = -90.0
     stop_deg: float = 90.0
-    step_deg: float = 2.0
+    step_deg: float = 3.0
     sec_per_60deg: float = 0.1
     settle_s: float = 0.02
     ping_cycle_s: float = 0.06
@@ -686,9 +706,9 @@ class GaitConfig:
     speed : float
         Walking speed (m/s).  The paper's person walked slowly (Table III:
         11-22 m in 3.4-6.8 min, about 0.055 m/s).  Slowness matters: a
-        91-reading sweep takes about 5.8 s (60 ms per ping), so at 0.05 m/s
-        the person moves 0.3 m during one sweep and stays in the 80 cm
-        range for a pair of sweeps from about 0.4 m.
+        61-reading sweep takes about 4 s (60 ms per ping), so at 0.05 m/s
+        the person moves 0.2 m during one sweep and stays in the 80 cm
+        range for a pair of sweeps from about 0.35 m.
     step_length : float
         Distance between the feet at double support (m); a slow walker's
         step, which makes the FWS pose's 20-40 cm straddle.
@@ -1083,8 +1103,8 @@ class SweepConfig:
     ----------
     start_deg, stop_deg, step_deg : float
         Bearings ``start, start + step, ..., stop`` (°, robot frame): the
-        paper's 180° span; 2° steps (91 readings) match the simulator's
-        default sweep, and at the 60 ms sonar cycle take about 5.5 s.
+        paper's 180° span; 3° steps (61 readings) match the simulator's
+        default sweep, and at the 60 ms sonar cycle take about 3.7 s.
     alternate : bool
         Sweep back and forth (each sweep starts where the last ended), so
         the servo never slews 180° between sweeps.  The returned scans are
@@ -1093,7 +1113,7 @@ class SweepConfig:
 
     start_deg: float = -90.0
     stop_deg: float = 90.0
-    step_deg: float = 2.0
+    step_deg: float = 3.0
     alternate: bool = True
 
     def __post_init__(self) -> None:

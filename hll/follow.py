@@ -55,6 +55,38 @@ class PersonTracker:
         """True after ``lost_cycles`` cycles in a row without legs."""
         return self.misses >= self.config.lost_cycles
 
+    def at(self, t: float) -> np.ndarray:
+        """Predicted world position (2,) at time ``t`` (constant velocity)."""
+        if self.x is None or self.t is None:
+            raise ValueError("no track yet")
+        return self.x[:2] + self.x[2:] * (t - self.t)
+
+    def gate(self, t: float) -> float:
+        """Radius (m) around :meth:`at` ``(t)`` within which legs are this person's.
+
+        Three standard deviations of the predicted position plus one
+        measurement, along its worst axis, clipped to ``config.gate``: it
+        widens while the person goes unseen and narrows while they are
+        tracked, so a look-alike a metre away is not taken for them.
+        """
+        c = self.config
+        if self.x is None or self.t is None:
+            return c.gate[1]
+        dt = max(0.0, t - self.t)
+        f = np.eye(4)
+        f[0, 2] = f[1, 3] = dt
+        p = (f @ self.P @ f.T)[:2, :2] + self._q(dt)[:2, :2] + np.eye(2) * c.sigma_position**2
+        sigma = float(np.sqrt(np.max(np.linalg.eigvalsh(p))))
+        return float(np.clip(3.0 * sigma, c.gate[0], c.gate[1]))
+
+    def _q(self, dt: float) -> np.ndarray:
+        q = self.config.accel_noise**2
+        g = np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]]) * q
+        qm = np.zeros((4, 4))
+        qm[np.ix_([0, 2], [0, 2])] = g
+        qm[np.ix_([1, 3], [1, 3])] = g
+        return qm
+
     def predict(self, t: float) -> None:
         """Propagate the state to time ``t`` (s)."""
         if self.x is None or self.t is None:
@@ -63,26 +95,25 @@ class PersonTracker:
         dt = max(0.0, t - self.t)
         f = np.eye(4)
         f[0, 2] = f[1, 3] = dt
-        q = self.config.accel_noise**2
-        g = np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]]) * q
-        qm = np.zeros((4, 4))
-        qm[np.ix_([0, 2], [0, 2])] = g
-        qm[np.ix_([1, 3], [1, 3])] = g
         self.x = f @ self.x
-        self.P = f @ self.P @ f.T + qm
+        self.P = f @ self.P @ f.T + self._q(dt)
         self.t = t
 
-    def update(self, t: float, position, velocity=None) -> None:
-        """Fuse a world position (2,) and optionally a velocity (2,) measured at ``t``."""
+    def update(self, t: float, position, velocity=None, sigma: Optional[float] = None) -> None:
+        """Fuse a world position (2,) and optionally a velocity (2,) measured at ``t``.
+
+        ``sigma`` (m) overrides ``config.sigma_position`` for this position.
+        """
         c = self.config
+        sp = c.sigma_position if sigma is None else float(sigma)
         pos = np.asarray(position, dtype=np.float64)
         if self.x is None:
             self.x = np.array([pos[0], pos[1], 0.0, 0.0])
-            self.P = np.diag([c.sigma_position**2] * 2 + [0.5**2] * 2)
+            self.P = np.diag([sp**2] * 2 + [0.5**2] * 2)
             self.t = t
         else:
             self.predict(t)
-        zs, hs, rs = [pos], [np.eye(2, 4)], [c.sigma_position**2]
+        zs, hs, rs = [pos], [np.eye(2, 4)], [sp**2]
         if velocity is not None:
             zs.append(np.asarray(velocity, dtype=np.float64))
             hs.append(np.eye(2, 4, 2))

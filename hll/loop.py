@@ -48,6 +48,7 @@ class CycleRecord:
     command: List[float]
     person_truth: Optional[List[float]]
     near_robot: Optional[List[float]]
+    gate: float
     t_extract: float
     t_match: float
     t_acquire: float
@@ -92,6 +93,7 @@ def estimate_cycle(
     near_robot,
     config: Config,
     rng: Any = None,
+    gate: float = 0.5,
 ) -> tuple:
     """Extraction and matching of one scan pair, timed separately.
 
@@ -99,10 +101,18 @@ def estimate_cycle(
     t_extract, t_match)``.
     """
     t0 = time.perf_counter()
-    er, ec = extract_legs(ref, cur, near=near_robot, config=config)
+    er, ec = extract_legs(ref, cur, near=near_robot, gate=gate, config=config)
     t1 = time.perf_counter()
     loc = match_legs(er, ec, method=method, seed=seed, config=config, rng=rng)
     return loc, er, ec, t1 - t0, time.perf_counter() - t1
+
+
+def _place(scan: Scan, idx: np.ndarray, config: Config) -> np.ndarray:
+    """Where readings ``idx`` put a leg pair's centre (robot frame): see :func:`leg_position`."""
+    r, b = scan.ranges[idx], scan.bearings[idx]
+    rho = float(np.median(r)) + 0.25 * (config.legs.wid[0] + config.legs.wid[1])
+    beta = float(np.arctan2(np.mean(np.sin(b)), np.mean(np.cos(b))))
+    return np.array([rho * np.cos(beta), rho * np.sin(beta)])
 
 
 def leg_position(ex, config: Config) -> np.ndarray:
@@ -113,29 +123,113 @@ def leg_position(ex, config: Config) -> np.ndarray:
     estimate is the median range plus half the middle of the ``wid``
     limits, along the mean bearing of the target's readings.
     """
-    r = ex.scan.ranges[ex.target.indices]
-    b = ex.scan.bearings[ex.target.indices]
-    rho = float(np.median(r)) + 0.25 * (config.legs.wid[0] + config.legs.wid[1])
-    beta = float(np.arctan2(np.mean(np.sin(b)), np.mean(np.cos(b))))
-    return np.array([rho * np.cos(beta), rho * np.sin(beta)])
+    return _place(ex.scan, ex.target.indices, config)
 
 
-def _velocity(loc, er, ec, dt: float, source: str, config: Config):
-    """Leg velocity (robot frame) for the tracker, or None.
+def cluster_fix(ex, near, gate: float, config: Config) -> Optional[tuple]:
+    """``(position, indices)``: the person (robot frame) from clusters near the track, or None.
 
-    ``"centroids"``: the displacement of the target's position
-    (:func:`leg_position`) between the two sweeps.  ``"z"``: the motion z of the matched legs,
-    applied at the current centroid.  Under a 30° cone z's rotation is the
-    weak axis (tens of mrad to a few tenths of a radian on walking pairs),
-    and at 0.6 m every 0.1 rad is 6 cm sideways, so the loop defaults to
-    the centroids; z is still estimated and logged every cycle.
+    The fallback when EFBLR recognises no leg pattern in a scan (one leg
+    hidden behind the other, a pose between patterns, legs merged into one
+    cluster at close range) but the person is tracked: the DBSCAN clusters
+    that SCE kept as moving (C_mov: a person who stood still gives no fix,
+    and none is needed), no wider than a pair of legs seen through the cone
+    (``2 * wid[1]`` plus the cone's smear at their range, so a wall is
+    never taken), placed like :func:`leg_position` places a pattern, within
+    ``gate`` of ``near``.  The nearest to ``near``, with any other such
+    cluster within ``2 * wid[1]`` of it (the other leg), is the fix.
     """
-    if dt <= 0 or er.target is None or ec.target is None:
+    if near is None or ex.clusters.n_clusters == 0:
         return None
-    c = leg_position(ec, config)
-    if source == "z":
-        return leg_velocity(loc.z, c, dt) if loc.status in ("ok", "not_converged") else None
-    return (c - leg_position(er, config)) / dt
+    near = np.asarray(near, dtype=np.float64)
+    scan, lab = ex.scan, ex.clusters.labels
+    wid_max, tan_cone = config.legs.wid[1], np.tan(config.legs.beam_half_angle)
+    cand = []
+    for k in np.flatnonzero(ex.moving):
+        idx = np.flatnonzero(lab == k)
+        r, b = scan.ranges[idx], scan.bearings[idx]
+        xy = np.column_stack((r * np.cos(b), r * np.sin(b)))
+        width = float(np.max(np.linalg.norm(xy - xy[0], axis=1)))
+        if width > 2 * wid_max + 2 * float(np.max(r)) * tan_cone:
+            continue
+        pos = _place(scan, idx, config)
+        d = float(np.linalg.norm(pos - near))
+        if d <= gate:
+            cand.append((d, pos, idx))
+    if not cand:
+        return None
+    cand.sort(key=lambda c: c[0])
+    anchor = cand[0][1]
+    idx = np.concatenate([c[2] for c in cand if np.linalg.norm(c[1] - anchor) <= 2 * wid_max])
+    return _place(scan, idx, config), idx
+
+
+def fix_sigma(scan: Scan, idx: np.ndarray, config: Config) -> float:
+    """Standard deviation (m) of a fix from readings ``idx``.
+
+    Near the sonar's 80 cm limit the far leg, and the far side of the near
+    one, are cut off: the readings left are the nearest surface only and
+    the fix falls short, by 15 cm at 0.9 m in the simulator.  A fix whose
+    median range exceeds ``follow.far_range`` gets ``follow.sigma_far``,
+    so that it does not drag the track (and its velocity) back.
+    """
+    f = config.follow
+    far = float(np.median(scan.ranges[idx])) > f.far_range
+    return f.sigma_far if far else f.sigma_position
+
+
+def track_scans(tracker: PersonTracker, pose, exs, config: Config) -> List[tuple]:
+    """Fuse each scan's fix of the person into ``tracker``, in time order.
+
+    A sweep takes seconds and the person walks meanwhile, so each scan
+    gives at most one fix, dated by the readings it comes from
+    (:meth:`hll.Scan.time_of`): the target's leg pattern (``"legs"``), else,
+    once tracked, the clusters near where the track predicts the person at
+    that scan (``"cluster"``, :func:`cluster_fix`, gated by
+    :meth:`PersonTracker.gate`).  The second scan is gated by the track
+    already updated with the first.
+
+    Returns
+    -------
+    list of (t, world position (2,), source)
+        The fixes fused.
+    """
+    out = []
+    for ex in exs:
+        if ex.target is not None:
+            t = ex.scan.time_of(ex.target.indices)
+            p = to_world(pose, leg_position(ex, config))
+            out.append((t, p, "legs"))
+            tracker.update(t, p, sigma=fix_sigma(ex.scan, ex.target.indices, config))
+            continue
+        if tracker.position is None:
+            continue
+        t_scan = ex.scan.time_of(np.flatnonzero(ex.scan.valid))
+        near = to_robot(pose, tracker.at(t_scan))
+        got = cluster_fix(ex, near, tracker.gate(t_scan), config)
+        if got is not None:
+            p_robot, idx = got
+            t, p = ex.scan.time_of(idx), to_world(pose, p_robot)
+            out.append((t, p, "cluster"))
+            tracker.update(t, p, sigma=fix_sigma(ex.scan, idx, config))
+    return out
+
+
+def z_velocity(loc, er, ec, pose, config: Config) -> Optional[np.ndarray]:
+    """The legs' world velocity from the matched z, or None.
+
+    z maps the current leg points onto the reference ones; applied at the
+    current target position over the time between the two fixes.  Under a
+    30° cone z's rotation is the weak axis (at 0.6 m every 0.1 rad is 6 cm
+    sideways), so the loop uses it only with ``velocity_source="z"``.
+    """
+    if er.target is None or ec.target is None or loc.status not in ("ok", "not_converged"):
+        return None
+    dt = ec.scan.time_of(ec.target.indices) - er.scan.time_of(er.target.indices)
+    vel = leg_velocity(loc.z, leg_position(ec, config), dt)
+    if vel is None or np.hypot(*vel) > config.follow.max_speed:
+        return None
+    return to_world((0.0, 0.0, pose[2]), vel)
 
 
 @contextmanager
@@ -223,7 +317,7 @@ def run_loop(
     config: Optional[Config] = None,
     record: Optional[str] = None,
     log: Callable[[str], None] = print,
-    velocity_source: str = "centroids",
+    velocity_source: str = "positions",
 ) -> RunResult:
     """Follow the person until ``cycles`` or ``duration`` (platform time) run out.
 
@@ -244,8 +338,10 @@ def run_loop(
     log : callable
         Receives one line per cycle.
     velocity_source : str
-        ``"centroids"`` (default) or ``"z"``: what the tracker's velocity
-        measurement comes from (see :func:`_velocity`).
+        ``"positions"`` (default): the tracker sees only the dated leg
+        positions (:func:`leg_fixes`), two per cycle, and its velocity comes
+        from them; ``"z"``: the velocity from the matched z
+        (:func:`z_velocity`) is fused as well.
 
     Returns
     -------
@@ -257,6 +353,8 @@ def run_loop(
     """
     if cycles is None and duration is None:
         raise ValueError("give cycles or duration")
+    if velocity_source not in ("positions", "z"):
+        raise ValueError(f"velocity_source must be 'positions' or 'z', got {velocity_source!r}")
     cfg = config or DEFAULT
     tracker = PersonTracker(cfg.follow)
     rng = random_source(method, seed)
@@ -278,10 +376,11 @@ def run_loop(
                 t_now = cur.timestamp
                 t_start = ref.timestamp if t_start is None else t_start
                 pose = platform.pose()
-                near = None
-                if tracker.position is not None:  # where the legs should be now
-                    expected = tracker.x[:2] + tracker.x[2:] * (t_now - tracker.t)
-                    near = to_robot(pose, expected)
+                near, gate = None, cfg.follow.gate[0]
+                if tracker.position is not None:  # where the legs should be mid-pair
+                    t_mid = 0.5 * (ref.timestamp + t_now)
+                    near = to_robot(pose, tracker.at(t_mid))
+                    gate = tracker.gate(t_mid)
                 loc, er, ec, t_ex, t_m = estimate_cycle(
                     ref,
                     cur,
@@ -290,31 +389,23 @@ def run_loop(
                     near_robot=near,
                     config=cfg,
                     rng=rng,
+                    gate=gate,
                 )
-                legs_robot = None
-                if ec.target is not None:
-                    # position from extraction; velocity from the legs' displacement
-                    # between the two sweeps (see velocity_source)
-                    c = leg_position(ec, cfg)
-                    legs_robot = c.tolist()
-                    vel = _velocity(
-                        loc, er, ec, cur.timestamp - ref.timestamp, velocity_source, cfg
-                    )
-                    if vel is not None and np.hypot(*vel) > cfg.follow.max_speed:
-                        vel = None
-                    vel_w = None if vel is None else to_world((0, 0, pose[2]), vel)
-                    tracker.update(t_now, to_world(pose, c), vel_w)
-                else:
+                fixes = track_scans(tracker, pose, (er, ec), cfg)
+                vel_z = z_velocity(loc, er, ec, pose, cfg) if velocity_source == "z" else None
+                if vel_z is not None:
+                    tracker.update(fixes[-1][0], fixes[-1][1], vel_z)
+                if not fixes:
                     tracker.miss(t_now)
+                legs_robot = None if not fixes else to_robot(pose, fixes[-1][1]).tolist()
                 truth = platform.person_truth()
                 if tracker.lost or tracker.position is None:
                     v = w = 0.0
                 else:
-                    # aim where the person will be in the middle of the next scan pair
-                    horizon = platform.now() - tracker.t + cfg.follow.move_s
-                    horizon += cur.timestamp - ref.timestamp
-                    ahead = tracker.x[:2] + tracker.x[2:] * horizon
-                    v, w = follow_command(to_robot(pose, ahead), cfg.follow)
+                    # aim where the person will be in the middle of the next
+                    # reference sweep, so they stay in range through the pair
+                    t_aim = platform.now() + cfg.follow.move_s + 0.5 * sweep_period(ref, cur)
+                    v, w = follow_command(to_robot(pose, tracker.at(t_aim)), cfg.follow)
                 r = CycleRecord(
                     cycle=k,
                     time=t_now,
@@ -330,6 +421,7 @@ def run_loop(
                     command=[v, w],
                     person_truth=None if truth is None else truth.tolist(),
                     near_robot=None if near is None else np.asarray(near).tolist(),
+                    gate=gate,
                     t_extract=t_ex,
                     t_match=t_m,
                     t_acquire=t_acq,
@@ -364,6 +456,11 @@ def run_loop(
         if rec is not None:
             rec.close()
     return result
+
+
+def sweep_period(ref: Scan, cur: Scan) -> float:
+    """Time (s) from one sweep of a pair to the next (fly-back included)."""
+    return max(0.0, cur.timestamp - ref.timestamp)
 
 
 def _cycle_line(r: CycleRecord, total: Optional[int]) -> str:

@@ -51,10 +51,12 @@ class LegExtraction:
         return None if self.target is None else self.target.kind
 
 
-def _finish(scan: Scan, cl: Clusters, moving: np.ndarray, config: Config, near) -> LegExtraction:
+def _finish(
+    scan: Scan, cl: Clusters, moving: np.ndarray, config: Config, near, gate: float = 0.5
+) -> LegExtraction:
     refined = moving_readings(scan, cl, moving)
     patterns = find_leg_patterns(refined, config.legs)
-    target = select_target(patterns, near)
+    target = select_target(patterns, near, gate)
     out = LegExtraction(scan, cl, moving, refined, patterns, target, config_legs=config.legs)
     if target is not None:
         r, b = scan.ranges[target.indices], scan.bearings[target.indices]
@@ -68,6 +70,7 @@ def extract_legs(
     *,
     motion: Optional[Scan] = None,
     near=None,
+    gate: float = 0.5,
     config: Optional[Config] = None,
 ) -> Tuple[LegExtraction, LegExtraction]:
     """DBSCAN, SCE and EFBLR on a scan pair: the target's leg points in each.
@@ -83,6 +86,9 @@ def extract_legs(
         between ``ref`` and ``cur`` would find nothing moving.
     near : array_like (2,), optional
         Last known target position (robot frame) to choose among patterns.
+    gate : float
+        With ``near``: only a pattern within this distance (m) of it is the
+        target (:func:`hll.legs.select_target`).
     config : Config, optional
     """
     cfg = config or DEFAULT
@@ -93,7 +99,10 @@ def extract_legs(
         c_mot = cluster_scan(motion, cfg.cluster)
         m_ref, _, _ = static_cluster_elimination(c_ref, c_mot, cfg.cluster.rd_th)
         m_cur, _, _ = static_cluster_elimination(c_cur, c_mot, cfg.cluster.rd_th)
-    return _finish(ref, c_ref, m_ref, cfg, near), _finish(cur, c_cur, m_cur, cfg, near)
+    return (
+        _finish(ref, c_ref, m_ref, cfg, near, gate),
+        _finish(cur, c_cur, m_cur, cfg, near, gate),
+    )
 
 
 @dataclass

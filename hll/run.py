@@ -88,6 +88,7 @@ def replay(directory: str, log=print) -> int:
             seed=None,
             rng=rng,
             near_robot=near,
+            gate=c.get("gate", 0.5),
             config=DEFAULT,
         )
         same_status = loc.status == c["status"]

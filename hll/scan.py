@@ -15,7 +15,8 @@ and centimetres, as a sonar user writes them:
 
 Comment lines start with ``#``; ``# key: value`` comments before the header
 carry metadata (``timestamp_s`` is read back).  An empty field or ``nan`` is
-no echo.
+no echo.  An optional third column ``time_s`` (header
+``angle_deg,range_cm,time_s``) gives each reading's time.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import numpy as np
 PathLike = Union[str, "os.PathLike[str]"]
 
 CSV_HEADER = "angle_deg,range_cm"
+CSV_HEADER_TIMED = CSV_HEADER + ",time_s"
 
 
 class ScanFileError(ValueError):
@@ -50,18 +52,23 @@ class Scan:
         Time of the sweep (s), any epoch.
     truth : dict, optional
         Ground truth attached by the simulator (ignored by the estimator).
+    times : array_like, shape (N,), optional
+        Time of each reading (s, the epoch of ``timestamp``): a sweep takes
+        seconds, and a walking person moves meanwhile, so the loop dates a
+        leg fix by its own readings.  None when unknown.
 
     Raises
     ------
     ValueError
-        On mismatched lengths, non-finite bearings, negative or infinite
-        ranges (use NaN for no echo).
+        On mismatched lengths, non-finite bearings or times, negative or
+        infinite ranges (use NaN for no echo).
     """
 
     bearings: np.ndarray
     ranges: np.ndarray
     timestamp: float = 0.0
     truth: Optional[Dict[str, Any]] = field(default=None, repr=False)
+    times: Optional[np.ndarray] = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         b = np.array(self.bearings, dtype=np.float64).reshape(-1)
@@ -79,6 +86,14 @@ class Scan:
             )
         if not math.isfinite(float(self.timestamp)):
             raise ValueError("timestamp must be finite")
+        if self.times is not None:
+            t = np.array(self.times, dtype=np.float64).reshape(-1)
+            if t.shape != b.shape:
+                raise ValueError(f"times ({t.size}) and bearings ({b.size}) differ in length")
+            if not np.all(np.isfinite(t)):
+                raise ValueError("times must be finite")
+            t.setflags(write=False)
+            object.__setattr__(self, "times", t)
         b.setflags(write=False)
         r.setflags(write=False)
         object.__setattr__(self, "bearings", b)
@@ -92,6 +107,16 @@ class Scan:
     def valid(self) -> np.ndarray:
         """Boolean mask of readings with an echo."""
         return ~np.isnan(self.ranges)
+
+    def time_of(self, indices) -> float:
+        """When the readings ``indices`` were taken: their mean time (s).
+
+        Without per-reading :attr:`times`, the scan's ``timestamp``.
+        """
+        idx = np.asarray(indices, dtype=np.intp).reshape(-1)
+        if self.times is None or idx.size == 0:
+            return self.timestamp
+        return float(np.mean(self.times[idx]))
 
     def points(self) -> np.ndarray:
         """Echo points (M, 2) in the robot frame (m); readings without echo are left out."""
@@ -111,8 +136,9 @@ class Scan:
         except (OSError, UnicodeDecodeError) as exc:
             raise ScanFileError(f"{name}: cannot read: {exc}") from exc
         meta: Dict[str, str] = {}
-        angles, ranges = [], []
+        angles, ranges, times = [], [], []
         header_seen = False
+        ncol = 2
         for lineno, raw in enumerate(lines, start=1):
             line = raw.strip()
             if not line:
@@ -123,23 +149,31 @@ class Scan:
                     meta[key.strip()] = value.strip()
                 continue
             if not header_seen:
-                if line.replace(" ", "").lower() != CSV_HEADER:
+                head = line.replace(" ", "").lower()
+                if head not in (CSV_HEADER, CSV_HEADER_TIMED):
                     raise ScanFileError(
-                        f"{name}:{lineno}: expected header {CSV_HEADER!r}, got {line!r}"
+                        f"{name}:{lineno}: expected header {CSV_HEADER!r} "
+                        f"or {CSV_HEADER_TIMED!r}, got {line!r}"
                     )
                 header_seen = True
+                ncol = head.count(",") + 1
                 continue
             cells = line.split(",")
-            if len(cells) != 2:
+            if len(cells) != ncol:
+                want = CSV_HEADER if ncol == 2 else CSV_HEADER_TIMED
                 raise ScanFileError(
-                    f"{name}:{lineno}: expected 2 fields 'angle_deg,range_cm', got {len(cells)}"
+                    f"{name}:{lineno}: expected {ncol} fields {want!r}, got {len(cells)}"
                 )
             try:
                 angle = float(cells[0])
                 rtxt = cells[1].strip()
                 rng = float("nan") if rtxt == "" else float(rtxt)
+                if ncol == 3:
+                    times.append(float(cells[2]))
             except ValueError:
                 raise ScanFileError(f"{name}:{lineno}: not a number in {line!r}") from None
+            if ncol == 3 and not math.isfinite(times[-1]):
+                raise ScanFileError(f"{name}:{lineno}: time must be finite, got {cells[2]!r}")
             if not math.isfinite(angle):
                 raise ScanFileError(f"{name}:{lineno}: angle must be finite, got {cells[0]!r}")
             if not (math.isnan(rng) or (math.isfinite(rng) and rng >= 0)):
@@ -158,13 +192,17 @@ class Scan:
             np.radians(np.asarray(angles, dtype=np.float64)),
             np.asarray(ranges, dtype=np.float64) / 100.0,
             timestamp=stamp,
+            times=np.asarray(times, dtype=np.float64) if ncol == 3 else None,
         )
 
     def to_csv(self, path: PathLike) -> None:
         """Write the scan in the CSV exchange format (0.01 cm, 1e-6 degree precision)."""
-        out = ["# hll scan v1", f"# timestamp_s: {self.timestamp!r}", CSV_HEADER]
-        for a, r in zip(np.degrees(self.bearings), self.ranges * 100.0):
-            out.append(f"{a:.6f}," + ("" if math.isnan(r) else f"{r:.4f}"))
+        timed = self.times is not None
+        head = CSV_HEADER_TIMED if timed else CSV_HEADER
+        out = ["# hll scan v1", f"# timestamp_s: {self.timestamp!r}", head]
+        for i, (a, r) in enumerate(zip(np.degrees(self.bearings), self.ranges * 100.0)):
+            line = f"{a:.6f}," + ("" if math.isnan(r) else f"{r:.4f}")
+            out.append(line + (f",{float(self.times[i])!r}" if timed else ""))
         with open(os.fspath(path), "w", encoding="utf-8") as fh:
             fh.write("\n".join(out) + "\n")
 
@@ -174,17 +212,25 @@ class Scan:
         name = os.fspath(path)
         try:
             with np.load(name, allow_pickle=False) as z:
-                return cls(z["bearings_rad"], z["ranges_m"], timestamp=float(z["timestamp_s"]))
+                times = z["times_s"] if "times_s" in z.files else None
+                return cls(
+                    z["bearings_rad"],
+                    z["ranges_m"],
+                    timestamp=float(z["timestamp_s"]),
+                    times=times,
+                )
         except (OSError, KeyError, ValueError) as exc:
             raise ScanFileError(f"{name}: not an hll scan NPZ: {exc}") from exc
 
     def to_npz(self, path: PathLike) -> None:
-        """Write the scan as NPZ (bearings_rad, ranges_m, timestamp_s)."""
+        """Write the scan as NPZ (bearings_rad, ranges_m, timestamp_s[, times_s])."""
+        extra = {} if self.times is None else {"times_s": self.times}
         np.savez(
             os.fspath(path),
             bearings_rad=self.bearings,
             ranges_m=self.ranges,
             timestamp_s=np.float64(self.timestamp),
+            **extra,
         )
 
 

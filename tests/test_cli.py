@@ -1,8 +1,10 @@
 import json
 
+import numpy as np
 import pytest
 
 from hll.cli import example_paths, main
+from hll.config import DEFAULT
 from hll.match import STATUSES
 from hll.scan import Scan
 
@@ -70,7 +72,10 @@ def test_simulate_writes_scans_that_match(tmp_path, capsys):
     capsys.readouterr()
     assert (out / "truth.json").exists()
     a, b = sorted(out.glob("scan_*.csv"))
-    assert len(Scan.from_csv(a)) == 91
+    scan = Scan.from_csv(a)
+    servo = DEFAULT.sim.servo
+    assert len(scan) == round((servo.stop_deg - servo.start_deg) / servo.step_deg) + 1
+    assert scan.times is not None and np.all(np.diff(scan.times) > 0)
     assert main(["match", str(a), str(b), "--json"]) in (0, 1)
     assert json.loads(capsys.readouterr().out)["status"] in STATUSES
 

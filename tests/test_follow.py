@@ -63,3 +63,22 @@ def test_follow_command_limits_and_turn_first():
     assert v == 0.0 and abs(w) == cfg.max_omega
     v, _ = follow_command((cfg.distance, 0.0), cfg)
     assert v == pytest.approx(0.0)
+
+
+def test_gate_widens_unseen_and_narrows_tracked():
+    cfg = FollowConfig()
+    tr = PersonTracker(cfg)
+    assert tr.gate(0.0) == cfg.gate[1]  # no track: the widest
+    for k in range(6):
+        tr.update(4.0 * k, [1.0 + 0.2 * k, 0.0])
+    narrow = tr.gate(20.0)
+    assert cfg.gate[0] <= narrow < tr.gate(60.0) <= cfg.gate[1]
+    assert tr.gate(200.0) == cfg.gate[1]
+
+
+def test_a_far_fix_moves_the_track_less():
+    near, far = PersonTracker(), PersonTracker()
+    for tr, sigma in ((near, None), (far, 0.25)):
+        tr.update(0.0, [0.0, 0.0])
+        tr.update(1.0, [0.3, 0.0], sigma=sigma)
+    assert 0.0 < far.position[0] < near.position[0]

@@ -106,3 +106,24 @@ def test_fuzzed_csv_reads_or_raises_scan_file_error(tmp_path_factory, text):
         return
     assert len(s.bearings) == len(s.ranges)
     assert all(math.isnan(v) or v >= 0 for v in s.ranges)
+
+
+def test_per_reading_times_round_trip_and_date_readings(tmp_path):
+    s = Scan([-0.1, 0.0, 0.1], [0.5, float("nan"), 0.7], timestamp=3.0, times=[3.0, 3.06, 3.12])
+    assert s.time_of([0, 2]) == pytest.approx(3.06)
+    assert Scan([0.0], [0.5], timestamp=2.0).time_of([0]) == 2.0  # no times: the timestamp
+    for path in (tmp_path / "s.csv", tmp_path / "s.npz"):
+        s.to_csv(path) if path.suffix == ".csv" else s.to_npz(path)
+        back = load_scan(path)
+        np.testing.assert_array_equal(back.times, s.times)
+    with pytest.raises(ValueError, match="times"):
+        Scan([0.0, 0.1], [0.5, 0.5], times=[1.0])
+    with pytest.raises(ValueError, match="times must be finite"):
+        Scan([0.0], [0.5], times=[float("nan")])
+    bad = tmp_path / "bad.csv"
+    bad.write_text("angle_deg,range_cm,time_s\n0,50,inf\n")
+    with pytest.raises(ScanFileError, match="bad.csv:2: time must be finite"):
+        Scan.from_csv(bad)
+    bad.write_text("angle_deg,range_cm,time_s\n0,50\n")
+    with pytest.raises(ScanFileError, match="bad.csv:2: expected 3 fields"):
+        Scan.from_csv(bad)

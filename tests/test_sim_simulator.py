@@ -15,7 +15,9 @@ from hll.scan import Scan
 from hll.sim import BUILTIN, ActorSpec, Simulator, World, cone_ranges
 from hll.sim.cli import main as simulate_main
 
-SIM = DEFAULT.sim
+# the sensor-physics tests below were written for a 2° servo step (bearings
+# at multiples of 2°); the default is 3°
+SIM = replace(DEFAULT.sim, servo=replace(DEFAULT.sim.servo, step_deg=2.0))
 EXACT = replace(SIM, sonar=replace(SIM.sonar, noise_std=0.0, noise_rel=0.0, p_spurious=0.0,
                                    resolution=0.0, incidence_soft_deg=0.0))  # fmt: skip
 IDEAL = MaterialConfig("ideal", False, 90.0, 1.0, 0.0)
@@ -189,8 +191,9 @@ def test_determinism_by_seed():
 
 
 def test_readings_are_time_stamped_through_the_sweep():
-    sim = Simulator("corridor", seed=0)
+    sim = Simulator("corridor", seed=0, config=SIM)
     s1 = sim.sweep()
+    assert np.array_equal(s1.times, np.asarray(s1.truth["reading_times"]))
     t = np.asarray(s1.truth["reading_times"])
     assert len(s1) == 91 and np.all(np.diff(s1.bearings) > 0)
     assert np.allclose(np.diff(t), 0.06)  # the ping cycle dominates a 2° step

@@ -158,7 +158,7 @@ class SweepScanner:
         self.last_order, self.last_times = tuple(order), tuple(times)
         idx = np.argsort(order)
         return Scan(np.radians(np.asarray(order)[idx]), np.asarray(ranges)[idx],
-                    timestamp=0.5 * (times[0] + times[-1]))
+                    timestamp=0.5 * (times[0] + times[-1]), times=np.asarray(times)[idx])
 
     @property
     def closed(self) -> bool:

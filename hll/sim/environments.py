@@ -75,8 +75,10 @@ def corridor() -> World:
     _wall_with_doors(w, -0.75, -0.3, 10.3, [(4.5, 0.9), (8.5, 0.9)], "concrete", "wood", side=-1)
     w.add_wall((-0.3, -0.75), (-0.3, 0.75), "concrete")
     w.add_wall((10.3, -0.75), (10.3, 0.75), "concrete")
-    w.person = ActorSpec(((1.0, 0.15), (9.2, 0.15), (9.6, 0.0), (9.2, -0.15), (1.0, -0.15)))
-    w.robot_pose = (0.55, 0.15, 0.0)
+    # down the left half and back along the right one: a U-turn wide enough
+    # (0.8 m between the lanes) for a follower to turn with the person
+    w.person = ActorSpec(((1.0, 0.35), (9.0, 0.35), (9.6, 0.0), (9.0, -0.4), (1.0, -0.4)))
+    w.robot_pose = (0.55, 0.35, 0.0)
     return w
 
 

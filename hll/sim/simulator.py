@@ -469,7 +469,7 @@ class Simulator:
         if hold:
             self._held += self.time - t0
         self._sweeps += 1
-        return Scan(bearings, ranges, timestamp=t0, truth=truth)
+        return Scan(bearings, ranges, timestamp=t0, truth=truth, times=times)
 
     def scan(self) -> Scan:
         """Alias of :meth:`sweep` (the robot loop's ``Scanner`` seam)."""

@@ -1,0 +1,83 @@
+"""How the loop turns extracted scans into dated fixes of the person (hll.loop)."""
+
+import numpy as np
+import pytest
+
+from hll.config import DEFAULT
+from hll.follow import PersonTracker, to_robot
+from hll.loop import cluster_fix, fix_sigma, track_scans
+from hll.pipeline import extract_legs
+from hll.sim import Simulator
+
+
+@pytest.fixture(scope="module")
+def walking_pairs():
+    """Simulated pairs of a walking person (room), with the truth of each sweep."""
+    sim = Simulator("room", seed=3)
+    out = []
+    for _ in range(8):
+        ref, cur = sim.pair()
+        out.append((sim.robot_pose, ref, cur, sim))
+        sim.follow_person(max_duration=3.0, distance=0.25)
+    return out
+
+
+def _truth_at(sim, t):
+    return sim.legs_world(t).mean(axis=0)
+
+
+def test_fixes_are_dated_by_their_readings_and_near_the_person(walking_pairs):
+    n_fix = n_near = 0
+    for pose, ref, cur, sim in walking_pairs:
+        er, ec = extract_legs(ref, cur)
+        tr = PersonTracker(DEFAULT.follow)
+        fixes = track_scans(tr, pose, (er, ec), DEFAULT)
+        for t, p, source in fixes:
+            n_fix += 1
+            assert source in ("legs", "cluster")
+            scan = ref if ref.times[0] <= t <= ref.times[-1] else cur
+            assert scan.times[0] <= t <= scan.times[-1]  # inside its own sweep
+            n_near += np.linalg.norm(p - _truth_at(sim, t)) < 0.2
+        assert [f[0] for f in fixes] == sorted(f[0] for f in fixes)
+    # most scans of a person at 0.3-0.7 m give a fix, most fixes are them
+    # (without a track, a look-alike pattern can win: the room has chairs)
+    assert n_fix >= 8 and n_near >= 0.75 * n_fix
+
+
+def test_cluster_fix_finds_the_person_near_the_track_only(walking_pairs):
+    found = 0
+    for pose, ref, cur, sim in walking_pairs:
+        for scan, ex in zip((ref, cur), extract_legs(ref, cur)):
+            t = scan.time_of(np.flatnonzero(scan.valid))
+            truth = to_robot(pose, _truth_at(sim, t))
+            got = cluster_fix(ex, truth, 0.4, DEFAULT)
+            if got is not None:
+                found += 1
+                p, idx = got
+                assert np.linalg.norm(p - truth) < 0.25
+                assert all(ex.moving[ex.clusters.labels[i]] for i in idx)  # C_mov only
+            assert cluster_fix(ex, truth + [2.0, 2.0], 0.4, DEFAULT) is None
+            assert cluster_fix(ex, None, 0.4, DEFAULT) is None
+    assert found >= 8
+
+
+def test_cluster_fix_does_not_take_a_wall():
+    sim = Simulator("corridor", seed=0, person=False)
+    sim.set_robot_pose(5.0, 0.45, np.pi / 2)  # facing the left wall 30 cm away
+    ref, cur = sim.pair()
+    for ex in extract_legs(ref, cur):
+        assert ex.clusters.n_clusters > 0
+        # at normal incidence a smooth wall returns a constant-range arc, as a
+        # leg does: it is SCE (the wall did not move) that keeps it out
+        assert cluster_fix(ex, np.array([0.3, 0.0]), 0.6, DEFAULT) is None
+
+
+def test_far_fixes_are_trusted_less():
+    f = DEFAULT.follow
+    sim = Simulator("corridor", seed=0)
+    scan = sim.sweep()
+    idx = np.flatnonzero(scan.valid)
+    near_idx = idx[scan.ranges[idx] < f.far_range][:5]
+    far_idx = idx[scan.ranges[idx] > f.far_range][:5]
+    assert fix_sigma(scan, near_idx, DEFAULT) == f.sigma_position
+    assert fix_sigma(scan, far_idx, DEFAULT) == f.sigma_far
