@@ -36,6 +36,8 @@ blow up); no NaN array is ever returned.
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Callable, Sequence, Tuple, Union
 
@@ -49,6 +51,7 @@ __all__ = [
     "FOVISDivergenceError",
     "FOChSRandom",
     "LyapunovResult",
+    "clear_memo",
     "fovis",
     "gl_coefficients",
     "eq9",
@@ -558,6 +561,37 @@ def eq9(y: np.ndarray, eta: int) -> np.ndarray:
     return out
 
 
+# first refills of FOChSRandom: key -> (values (n, 3), history (window, 3)), read-only
+_MEMO: OrderedDict[tuple, Tuple[np.ndarray, np.ndarray]] = OrderedDict()
+_MEMO_LOCK = threading.Lock()
+
+
+def clear_memo() -> None:
+    """Forget every memoised first refill of :class:`FOChSRandom`.
+
+    The next generator of any seed then pays its transient again (what the
+    "fresh generator, cold" benchmark measures).
+    """
+    with _MEMO_LOCK:
+        _MEMO.clear()
+
+
+def _memo_get(key: tuple):
+    with _MEMO_LOCK:
+        hit = _MEMO.get(key)
+        if hit is not None:
+            _MEMO.move_to_end(key)
+        return hit
+
+
+def _memo_put(key: tuple, value, size: int) -> None:
+    with _MEMO_LOCK:
+        _MEMO[key] = value
+        _MEMO.move_to_end(key)
+        while len(_MEMO) > size:
+            _MEMO.popitem(last=False)
+
+
 class FOChSRandom:
     """FOChS-PRNG of paper §V-A: three uniform streams from one FOVIS trajectory.
 
@@ -611,6 +645,16 @@ class FOChSRandom:
     (``Y1, Y2, Y3, Y1, ...``, continuing where the last interleaved draw
     stopped).  A stream not drawn from keeps at most ``config.backlog``
     values, dropping its oldest beyond that.
+
+    Cost.  Every number costs a G-L step of the full-memory solver (about
+    0.5-0.65 us with the Cython kernels, mostly the FFTs of the far
+    history); one step gives one number of each stream, so the cost follows
+    the most-drawn stream (CEDNLGSA: Y1, ~28500 steps per 1000-FE run).  A
+    new generator first solves its transient.  That first refill is kept in
+    a process-wide LRU memo (``config.memo`` entries, :func:`clear_memo`):
+    a second generator with the same seed and configuration starts from it
+    and gives the same numbers bit for bit without solving again.
+    :meth:`prefill` computes ahead, off a caller's critical path.
     """
 
     def __init__(
@@ -637,6 +681,7 @@ class FOChSRandom:
         self._first = _check_int("config.first_chunk", config.first_chunk, 1)
         self._window = _check_int("config.window", config.window, 1)
         self._backlog = _check_int("config.backlog", config.backlog, 1)
+        self._memo = _check_int("config.memo", config.memo, 0)
         self._st = _setup(h, params, orders, scheme, None, config)
         centre = np.array(_check_triple("y0", config.y0 if y0 is None else y0))
         if isinstance(seed, np.random.SeedSequence):
@@ -652,6 +697,8 @@ class FOChSRandom:
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"bad seed {seed!r}: {exc}") from exc
         self.seed_sequence = ss
+        # seedless (OS entropy) initial states never recur: keep them out of the memo
+        self._memoise = seed is not None and self._memo > 0
         off = np.random.default_rng(ss).uniform(-1.0, 1.0, 3) * float(config.y0_spread)
         self.y0 = centre + off
         self._hist: np.ndarray | None = None  # last `window` steps
@@ -669,27 +716,69 @@ class FOChSRandom:
         # cheap (the optimizers make one per run), a long-lived one amortised
         chunk = min(self._chunk, self._first << min(self.refills, 40))
         if self._hist is None:
-            n0 = self.transient + chunk
-            y = np.empty((n0 + 1, 3))
-            y[0] = self.y0
-            _solve(y, 1, st, "fast", self.config)
-            new = y[self.transient + 1 :]
+            vals, self._hist = self._first_refill(chunk)
         else:
             w = self._hist.shape[0]
             y = np.empty((w + chunk, 3))
             y[:w] = self._hist
             _solve(y, w, st, "fast", self.config)
-            new = y[w:]
-        self._hist = y[-self._window :].copy()
-        vals = eq9(new, self.eta)
+            self._hist = y[-self._window :].copy()
+            vals = eq9(y[w:], self.eta)
         for i in range(3):
             rest = self._pend[i][self._pos[i] :]
             if i not in wanted and rest.shape[0] > self._backlog:
                 rest = rest[-self._backlog :]
             self._pend[i] = np.concatenate([rest, vals[:, i]])
             self._pos[i] = 0
-        self.steps += new.shape[0]
+        self.steps += vals.shape[0]
         self.refills += 1
+
+    def _first_refill(self, chunk: int) -> Tuple[np.ndarray, np.ndarray]:
+        """Values and kept history of the first refill (transient + ``chunk``
+        steps from ``y0``), from the memo when these exact inputs were solved
+        before.  Both arrays are read-only (they may be shared)."""
+        key = None
+        if self._memoise:
+            cfg = self.config
+            key = (tuple(self.y0.tolist()), self._st, self.transient, chunk, self._window,
+                   self.eta, cfg.leaf, cfg.fft_min, _backend.fovis.__name__)
+            hit = _memo_get(key)
+            if hit is not None:
+                return hit
+        y = np.empty((self.transient + chunk + 1, 3))
+        y[0] = self.y0
+        _solve(y, 1, self._st, "fast", self.config)
+        vals = eq9(y[self.transient + 1 :], self.eta)
+        hist = y[-self._window :].copy()
+        vals.flags.writeable = False
+        hist.flags.writeable = False
+        if key is not None:
+            _memo_put(key, (vals, hist), self._memo)
+        return vals, hist
+
+    def prefill(self, n: int, stream: int | None = None) -> None:
+        """Make sure ``n`` numbers are buffered, so that drawing them computes nothing.
+
+        The refills are the ones lazy drawing would make (same sizes, same
+        order), so the numbers are the same bit for bit; this only moves the
+        cost to a moment of the caller's choosing (a robot loop: while the
+        servo sweeps).
+
+        Parameters
+        ----------
+        n : int
+            Numbers wanted from ``stream`` (``None``: from each of the three
+            streams).  Values of undrawn streams are still dropped beyond
+            ``config.backlog``.
+        stream : {0, 1, 2} or None
+            As in :meth:`random`.
+        """
+        n = _check_int("n", n, 0)
+        i = self._stream(stream)
+        streams = (0, 1, 2) if i is None else (i,)
+        for k in streams:
+            while self._avail(k) < n:
+                self._refill(streams)
 
     def _avail(self, i: int) -> int:
         return self._pend[i].shape[0] - self._pos[i]

@@ -488,13 +488,19 @@ class ChaosConfig:
         numpy's SeedSequence), so that seeds give different trajectories.
     first_chunk : int
         Steps of the generator's first refill (after the transient); later
-        refills double up to ``chunk``.  Small so that a new generator costs
-        little more than its transient (~25 ms): the optimizers make one per
-        run.
+        refills double up to ``chunk``.  2^15: one 1000-FE CEDNLGSA run draws
+        P S D T = 50 * 10 * 3 * 19 = 28500 numbers of Y1 (and ~3300 of Y2,
+        Y3), so a new generator serves a whole run from the one solve of
+        ``transient + first_chunk`` steps.  With 4096 (the earlier default)
+        such a run needed three more refills (61440 steps made instead of
+        32768, each refill re-solving its window of history too): 58 ms per
+        fresh-generator match against 38 ms (``bench/test_bench_pipeline.py``).
     chunk : int
         Largest number of steps computed per refill of the generator (3
-        numbers per step); 2^17 amortises the O(N log^2 N) solve to over
-        2 million numbers/s.
+        numbers per step).  2^15 = ``window``: the solve of ``window + chunk``
+        rows then fills a power-of-two tree exactly, and was the cheapest
+        amortised cost per step of 2^12 .. 2^17 (0.65 us/step against 1.0 at
+        2^17: the O(N log^2 N) solve costs more per step the longer it is).
     window : int
         Restart policy of the generator: at each refill only the last
         ``window`` steps are kept as history, older memory is forgotten
@@ -515,7 +521,15 @@ class ChaosConfig:
         Fast solver: far-history blocks of at least this many steps use the
         FFT, smaller ones a direct typed loop.  (leaf, fft_min) = (64, 256)
         was the fastest of (32..128, 256..1024) for 10^6 steps, though within
-        the noise of this shared machine (0.87-1.3 s).
+        the noise of this shared machine (0.87-1.3 s); for 2*10^4 and 5*10^4
+        steps (32..256, 128..1024) were all within 10 % of it.
+    memo : int
+        How many first refills (transient + ``first_chunk`` steps, the
+        expensive part of a new generator) ``FOChSRandom`` keeps in a
+        process-wide LRU memo, keyed by everything they depend on (initial
+        state, system, solver, backend); 0 disables it.  A memo hit gives
+        bit-for-bit the numbers the solve would give; seedless generators
+        (``seed=None``) are never memoised.  About 1.6 MB per entry.
     """
 
     params: tuple = (5.0, 85.0, 0.5)
@@ -526,13 +540,14 @@ class ChaosConfig:
     eta: int = 3
     transient: int = 20000
     y0_spread: float = 0.5
-    first_chunk: int = 4096
-    chunk: int = 2**17
+    first_chunk: int = 2**15
+    chunk: int = 2**15
     window: int = 2**15
     backlog: int = 2**20
     limit: float = 1e100
     leaf: int = 64
     fft_min: int = 256
+    memo: int = 8
 
 
 @dataclass(frozen=True)

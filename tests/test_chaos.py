@@ -312,6 +312,54 @@ def test_generator_seed_none_and_seedsequence():
     )
 
 
+def test_generator_memo_is_exact_and_bounded():
+    chaos.clear_memo()
+    cold = chaos.FOChSRandom(21, config=replace(SMALL, memo=0))
+    a = cold.random(9000, stream=0)  # several refills past the first
+    assert len(chaos._MEMO) == 0
+    b = chaos.FOChSRandom(21, config=SMALL).random(9000, stream=0)  # solves, memoises
+    assert len(chaos._MEMO) == 1
+    warm = chaos.FOChSRandom(21, config=SMALL)
+    c = warm.random(9000, stream=0)  # first refill from the memo
+    assert np.array_equal(a, b) and np.array_equal(a, c)
+    assert warm.refills == cold.refills and warm.steps == cold.steps
+    # every stream, and what each key component means: another eta is another entry
+    d = chaos.FOChSRandom(21, config=SMALL)
+    assert np.array_equal(d.random(3000), chaos.FOChSRandom(21, config=SMALL, eta=3).random(3000))
+    chaos.FOChSRandom(21, config=SMALL, eta=2).random()
+    assert len(chaos._MEMO) == 2
+    # seedless generators stay out; the LRU keeps at most `memo` entries
+    chaos.FOChSRandom(None, config=SMALL).random()
+    assert len(chaos._MEMO) == 2
+    for s in range(30, 34):
+        chaos.FOChSRandom(s, config=replace(SMALL, memo=3)).random()
+    assert len(chaos._MEMO) == 3
+    vals, hist = next(iter(chaos._MEMO.values()))
+    assert not vals.flags.writeable and not hist.flags.writeable
+    chaos.clear_memo()
+    assert len(chaos._MEMO) == 0
+
+
+def test_generator_prefill_same_numbers_no_later_refill():
+    a = chaos.FOChSRandom(13, config=SMALL)
+    b = chaos.FOChSRandom(13, config=SMALL)
+    b.prefill(5000, stream=0)
+    r = b.refills
+    assert b._avail(0) >= 5000
+    assert np.array_equal(b.random(5000, stream=0), a.random(5000, stream=0))
+    assert b.refills == r  # drawing the prefilled numbers computed nothing
+    b.prefill(4000)
+    r = b.refills
+    assert all(b._avail(i) >= 4000 for i in range(3))
+    assert np.array_equal(b.random(4000, stream=1), a.random(4000, stream=1))
+    assert b.refills == r
+    b.prefill(0)
+    with pytest.raises(ValueError):
+        b.prefill(-1)
+    with pytest.raises(ValueError):
+        b.prefill(10, stream=3)
+
+
 # ------------------------------------------------------------ bad arguments
 
 bad_int = st.one_of(
