@@ -185,19 +185,48 @@ def _coef_table(orders: Sequence[float], n: int, memory: int) -> np.ndarray:
 # -------------------------------------------------------- fast convolution
 
 
-class _Toeplitz:
-    """Cached FFTs of the coefficient kernel, one per far-history block size."""
+# (orders, memory, b) -> read-only rfft of the lags 1 .. 2b-1 at size 2b, shape (3, b+1);
+# the same for every solve (Eq. 8 depends on nothing else), so kept process-wide
+# for b <= ChaosConfig.fft_cache
+_KERNELS: dict = {}
+_KERNELS_LOCK = threading.Lock()
 
-    def __init__(self, coef: np.ndarray, ncol: int):
+
+class _Toeplitz:
+    """FFTs of the coefficient kernel, one per far-history block size.
+
+    ``key = (orders, memory)`` names the coefficients; transforms of blocks
+    up to ``cache_max`` steps are shared between solves (exactly the arrays
+    a fresh transform would give), larger ones kept for this solve only.
+    """
+
+    def __init__(self, coef: np.ndarray, ncol: int, key: tuple | None = None,
+                 cache_max: int = 0):
         self.coef = coef
         self.rows = np.arange(ncol) % 3
         self.cache: dict = {}
+        self.key = key
+        self.cache_max = cache_max
+
+    def _transform(self, b: int) -> np.ndarray:
+        # lags 1 .. 2b-1 of every state, transformed at size 2b
+        return _fft.rfft(self.coef[:, 1 : 2 * b], n=2 * b, axis=1)
 
     def kernel(self, b: int) -> np.ndarray:
         k = self.cache.get(b)
         if k is None:
-            # lags 1 .. 2b-1 of every state, transformed at size 2b
-            k = _fft.rfft(self.coef[:, 1 : 2 * b], n=2 * b, axis=1)[self.rows]
+            if self.key is not None and b <= self.cache_max:
+                gk = (*self.key, b)
+                with _KERNELS_LOCK:
+                    k3 = _KERNELS.get(gk)
+                if k3 is None:
+                    k3 = self._transform(b)
+                    k3.flags.writeable = False
+                    with _KERNELS_LOCK:
+                        _KERNELS[gk] = k3
+            else:
+                k3 = self._transform(b)
+            k = k3 if self.rows.shape[0] == 3 else k3[self.rows]
             self.cache[b] = k
         return k
 
@@ -285,7 +314,7 @@ def memory_sums(
     leaf = config.leaf
     p = _tree_size(n, leaf)
     coef = _coef_table(orders, p, mem)
-    tk = _Toeplitz(coef, 3)
+    tk = _Toeplitz(coef, 3, (orders, mem), config.fft_cache)
 
     def leaf_fn(lo, hi):
         _backend.fovis.gl_sums_leaf(yy, out, coef, lo, hi)
@@ -332,7 +361,7 @@ def _solve(
     leaf = config.leaf
     p = _tree_size(n, leaf)
     coef = _coef_table(st.orders, p, st.memory)
-    tk = _Toeplitz(coef, y.shape[1])
+    tk = _Toeplitz(coef, y.shape[1], (st.orders, st.memory), config.fft_cache)
     fov = _backend.fovis
 
     def leaf_fn(lo, hi):

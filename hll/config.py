@@ -523,6 +523,13 @@ class ChaosConfig:
         was the fastest of (32..128, 256..1024) for 10^6 steps, though within
         the noise of this shared machine (0.87-1.3 s); for 2*10^4 and 5*10^4
         steps (32..256, 128..1024) were all within 10 % of it.
+    fft_cache : int
+        Fast solver: the transforms of the coefficient kernel (they depend on
+        the orders only) for far-history blocks of up to this many steps are
+        kept process-wide and reused by every later solve -- exactly the
+        arrays a new transform would give.  2^15 covers every block of the
+        generator's solves (<= 2^16 rows); the cache then holds about 3 MB
+        per set of orders.  Computing them took ~12 % of a 52768-step solve.
     memo : int
         How many first refills (transient + ``first_chunk`` steps, the
         expensive part of a new generator) ``FOChSRandom`` keeps in a
@@ -547,6 +554,7 @@ class ChaosConfig:
     limit: float = 1e100
     leaf: int = 64
     fft_min: int = 256
+    fft_cache: int = 2**15
     memo: int = 8
 
 

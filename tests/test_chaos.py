@@ -312,6 +312,21 @@ def test_generator_seed_none_and_seedsequence():
     )
 
 
+def test_kernel_transform_cache_is_exact():
+    n = 3000
+    uncached = chaos.fovis(n, config=replace(DEFAULT.chaos, fft_cache=0))
+    chaos._KERNELS.clear()
+    first = chaos.fovis(n)  # fills the process-wide cache
+    assert chaos._KERNELS and all(not k.flags.writeable for k in chaos._KERNELS.values())
+    again = chaos.fovis(n)  # reuses it
+    assert np.array_equal(uncached, first) and np.array_equal(first, again)
+    # short memory and other orders are other keys, not the cached kernels
+    sm = chaos.fovis(n, memory=500)
+    assert np.array_equal(sm, chaos.fovis(n, memory=500, config=replace(DEFAULT.chaos,
+                                                                       fft_cache=0)))
+    assert not np.array_equal(sm, first)
+
+
 def test_generator_memo_is_exact_and_bounded():
     chaos.clear_memo()
     cold = chaos.FOChSRandom(21, config=replace(SMALL, memo=0))
