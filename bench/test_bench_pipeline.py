@@ -11,7 +11,9 @@ its FOChS numbers come from, so it has four labelled cases:
     A new ``FOChSRandom(seed)`` per run with the memo cleared: the
     transient (20000 G-L steps) and the run's numbers are solved inside the
     timed call.  What a one-off ``localize(..., seed=s)`` of an unseen seed
-    costs.
+    costs.  (The coefficient-kernel transforms, which do not depend on the
+    seed, stay cached process-wide: the first run of a process pays ~3 ms
+    more.)
 ``fresh-memo``
     A new generator per run with a seed already seen in this process: its
     first refill comes from the exact memo (``ChaosConfig.memo``).

@@ -193,6 +193,30 @@ def test_dnlgsa_with_a_chaotic_source_uses_only_its_default_stream():
     assert src.counts[0] == src.counts[1] == src.counts[2] == 0
 
 
+def test_cednlgsa_same_run_from_memo_prefill_and_cold_generator():
+    """The memo and prefill change when FOChS numbers are made, never which."""
+    from dataclasses import replace
+
+    from hll import chaos
+    from hll.config import DEFAULT
+
+    small = replace(DEFAULT.chaos, transient=2000, first_chunk=4096, chunk=4096, window=2048)
+
+    def run(g):
+        return minimize(sphere, [[-5, 5]] * 3, method="cednlgsa", rng=g, max_fev=1000)
+
+    chaos.clear_memo()
+    cold = run(chaos.FOChSRandom(4, config=replace(small, memo=0)))
+    chaos.FOChSRandom(4, config=small).random()  # memoise
+    memo = run(chaos.FOChSRandom(4, config=small))
+    g = chaos.FOChSRandom(4, config=small)
+    g.prefill(30_000, stream=0)
+    pre = run(g)
+    chaos.clear_memo()
+    for r in (memo, pre):
+        assert np.array_equal(r.x, cold.x) and np.array_equal(r.history, cold.history)
+
+
 def test_cednlgsa_refuses_a_numpy_generator():
     with pytest.raises(ValueError, match="dnlgsa"):
         minimize(sphere, [[-1, 1]], method="cednlgsa", rng=np.random.default_rng(0))
