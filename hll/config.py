@@ -439,6 +439,12 @@ class FollowConfig:
         A fix whose readings' median range exceeds ``far_range`` (m) is
         trusted only to ``sigma_far`` (m): near the 80 cm limit the far
         side of the legs is cut off and the fix falls short.
+    min_gap : float
+        Closest (m) the robot may drive to where the person is when a
+        move starts (robot radius 0.12 m + a leg and a hip: 0.3 m).
+    cluster_margin : float
+        Handicap (m) of a cluster fix against a leg pattern when the loop
+        picks the fix nearest to the track (:func:`hll.loop.track_scans`).
     gate : (float, float)
         Smallest and largest radius (m) of the tracker's gate: legs further
         than this from where the track predicts them are someone else's.
@@ -460,6 +466,8 @@ class FollowConfig:
     lost_cycles: int = 3
     move_s: float = 3.0
     gate: Tuple[float, float] = (0.3, 0.6)
+    cluster_margin: float = 0.1
+    min_gap: float = 0.3
     far_range: float = 0.65
     sigma_far: float = 0.25
 

@@ -149,17 +149,26 @@ def leg_velocity(z, leg_centre, dt: float) -> Optional[np.ndarray]:
     return (np.asarray(leg_centre) - before) / dt
 
 
-def follow_command(target_robot, config: FollowConfig = FollowConfig()) -> Tuple[float, float]:
+def follow_command(
+    target_robot, config: FollowConfig = FollowConfig(), person_now=None
+) -> Tuple[float, float]:
     """(v, omega) that keeps ``config.distance`` to a target (robot frame) and faces it.
 
     Forward speed is proportional to the distance error and scaled down
     while the target is off to the side (turn first); both are clipped to
-    the limits.  Never drives backwards faster than ``max_v / 2``.
+    the limits.  Never drives backwards faster than ``max_v / 2``.  With
+    ``person_now`` (where the person is at the start of the move, robot
+    frame), a move of ``move_s`` never brings the robot nearer to that
+    spot than ``min_gap``: a person who stops (at a door, a corner) is not
+    run into.
     """
     tx, ty = float(target_robot[0]), float(target_robot[1])
     rho, bearing = np.hypot(tx, ty), np.arctan2(ty, tx)
     c = config
     v = c.k_v * (rho - c.distance) * max(0.0, np.cos(bearing))
+    if person_now is not None:
+        room = float(np.hypot(*np.asarray(person_now, dtype=np.float64)[:2])) - c.min_gap
+        v = min(v, max(0.0, room) / c.move_s)
     w = c.k_omega * bearing
     return (
         float(np.clip(v, -0.5 * c.max_v, c.max_v)),

@@ -116,14 +116,38 @@ def _place(scan: Scan, idx: np.ndarray, config: Config) -> np.ndarray:
 
 
 def leg_position(ex, config: Config) -> np.ndarray:
-    """The target's position (robot frame) from its leg readings.
+    """The target's position (robot frame): the mean of its legs' centres.
 
     A sonar reading is the *nearest surface* inside the cone, placed on the
-    beam axis: the legs' centres lie about a leg radius further out.  The
-    estimate is the median range plus half the middle of the ``wid``
-    limits, along the mean bearing of the target's readings.
+    beam axis, so each leg of the pattern (each segment of
+    :attr:`hll.legs.LegPattern.segments`) is an arc at the leg's surface:
+    its centre lies a leg radius (half the middle of the ``wid`` limits)
+    beyond the arc's median range, along the arc's mean bearing.  Averaging
+    the legs, rather than all readings, keeps the near leg of a
+    two-legs-apart pattern from outweighing the far one (in the simulator
+    this removed the fixes' 4-10 cm radial bias on TLA, SJM and FWS).  Leg
+    centres further apart than the largest FWS stride plus a leg are not a
+    person's: then only the nearer leg counts.
     """
-    return _place(ex.scan, ex.target.indices, config)
+    return pattern_position(ex.scan, ex.target, config)
+
+
+def pattern_position(scan: Scan, pattern, config: Config) -> np.ndarray:
+    """:func:`leg_position` of any leg pattern found in ``scan``."""
+    centres = []
+    for a, z in pattern.segments:
+        idx = np.arange(a, z + 1)
+        idx = idx[scan.valid[idx]]
+        if idx.size:
+            centres.append(_place(scan, idx, config))
+    if not centres:
+        return _place(scan, pattern.indices, config)
+    apart = config.legs.stp_f[1] + config.legs.wid[0]
+    if len(centres) == 2 and np.linalg.norm(centres[1] - centres[0]) > apart:
+        # no person's legs are this far apart: the pattern took something
+        # else for the far leg; the near one is the person's
+        return min(centres, key=lambda c: float(np.hypot(*c)))
+    return np.mean(centres, axis=0)
 
 
 def cluster_fix(ex, near, gate: float, config: Config) -> Optional[tuple]:
@@ -183,11 +207,14 @@ def track_scans(tracker: PersonTracker, pose, exs, config: Config) -> List[tuple
 
     A sweep takes seconds and the person walks meanwhile, so each scan
     gives at most one fix, dated by the readings it comes from
-    (:meth:`hll.Scan.time_of`): the target's leg pattern (``"legs"``), else,
-    once tracked, the clusters near where the track predicts the person at
-    that scan (``"cluster"``, :func:`cluster_fix`, gated by
-    :meth:`PersonTracker.gate`).  The second scan is gated by the track
-    already updated with the first.
+    (:meth:`hll.Scan.time_of`).  Before a track exists: EFBLR's target
+    (``"legs"``).  Once tracked: whichever of the scan's leg patterns
+    (``"legs"``) and the clusters near the track (``"cluster"``,
+    :func:`cluster_fix`; handicapped by ``follow.cluster_margin``) lies
+    nearest to where the track predicts the person at that scan, within
+    :meth:`PersonTracker.gate` — recognition finds the person, proximity
+    keeps them.  The second scan is gated by the track already updated with
+    the first.
 
     Returns
     -------
@@ -196,21 +223,32 @@ def track_scans(tracker: PersonTracker, pose, exs, config: Config) -> List[tuple
     """
     out = []
     for ex in exs:
-        if ex.target is not None:
-            t = ex.scan.time_of(ex.target.indices)
-            p = to_world(pose, leg_position(ex, config))
-            out.append((t, p, "legs"))
-            tracker.update(t, p, sigma=fix_sigma(ex.scan, ex.target.indices, config))
-            continue
-        if tracker.position is None:
+        if tracker.position is None:  # no track: EFBLR's choice of target
+            if ex.target is not None:
+                t = ex.scan.time_of(ex.target.indices)
+                p = to_world(pose, leg_position(ex, config))
+                out.append((t, p, "legs"))
+                tracker.update(t, p, sigma=fix_sigma(ex.scan, ex.target.indices, config))
             continue
         t_scan = ex.scan.time_of(np.flatnonzero(ex.scan.valid))
         near = to_robot(pose, tracker.at(t_scan))
-        got = cluster_fix(ex, near, tracker.gate(t_scan), config)
+        gate = tracker.gate(t_scan)
+        # candidates: every leg pattern, and the clusters near the track; the
+        # nearest to the prediction wins, a cluster only by a clear margin
+        cand = []
+        for pat in ex.patterns:
+            pos = pattern_position(ex.scan, pat, config)
+            cand.append((float(np.linalg.norm(pos - near)), pos, pat.indices, "legs"))
+        got = cluster_fix(ex, near, gate, config)
         if got is not None:
-            p_robot, idx = got
-            t, p = ex.scan.time_of(idx), to_world(pose, p_robot)
-            out.append((t, p, "cluster"))
+            pos, idx = got
+            d = float(np.linalg.norm(pos - near)) + config.follow.cluster_margin
+            cand.append((d, pos, idx, "cluster"))
+        cand = [c for c in cand if c[0] <= gate]
+        if cand:
+            _, pos, idx, source = min(cand, key=lambda c: c[0])
+            t, p = ex.scan.time_of(idx), to_world(pose, pos)
+            out.append((t, p, source))
             tracker.update(t, p, sigma=fix_sigma(ex.scan, idx, config))
     return out
 
@@ -405,7 +443,10 @@ def run_loop(
                     # aim where the person will be in the middle of the next
                     # reference sweep, so they stay in range through the pair
                     t_aim = platform.now() + cfg.follow.move_s + 0.5 * sweep_period(ref, cur)
-                    v, w = follow_command(to_robot(pose, tracker.at(t_aim)), cfg.follow)
+                    now_robot = to_robot(pose, tracker.at(platform.now()))
+                    v, w = follow_command(
+                        to_robot(pose, tracker.at(t_aim)), cfg.follow, person_now=now_robot
+                    )
                 r = CycleRecord(
                     cycle=k,
                     time=t_now,
