@@ -230,6 +230,57 @@ def test_held_sweeps_give_the_static_protocol():
     assert np.abs(np.asarray(c.truth["legs_robot_per_reading"])[-1] - per[0]).max() > 0.01
 
 
+def _rigid(z, pts):
+    c, s = math.cos(z[2]), math.sin(z[2])
+    return np.asarray(pts) @ np.array([[c, s], [-s, c]]) + z[:2]  # R(phi) m + t
+
+
+@pytest.mark.parametrize("centre", [None, (0.0, 0.0), (0.4, -0.2)])
+def test_displaced_person_has_a_known_z(centre):
+    sim = Simulator("room", seed=3)
+    sim.follow_person()
+    a = sim.sweep(hold=True)
+    z = sim.displace_person(0.04, -0.03, math.radians(20.0), centre=centre)
+    b = sim.sweep(hold=True)
+    ref, cur = np.array(a.truth["legs_robot"]), np.array(b.truth["legs_robot"])
+    assert np.abs(cur - ref).max() > 0.02  # the legs really moved ...
+    assert np.allclose(_rigid(z, cur), ref, atol=1e-12)  # ... and z maps them back (Eq. 5)
+    assert z[2] == pytest.approx(-math.radians(20.0))
+    # the leg pair moved rigidly: its span is kept; the rotation is about the centre
+    assert np.hypot(*(cur[0] - cur[1])) == pytest.approx(np.hypot(*(ref[0] - ref[1])))
+    if centre is None:  # about the legs' midpoint: only the translation moves it
+        assert np.allclose(cur.mean(0) - ref.mean(0), (0.04, -0.03))
+    # the displaced legs are what is sensed: labels agree with the moved geometry
+    per = np.asarray(b.truth["legs_robot_per_reading"])
+    assert np.allclose(per, cur) and np.allclose(sim.legs_world(), b.truth["legs_world"])
+    pose_a, pose_b = a.truth["person_pose"], b.truth["person_pose"]
+    assert math.remainder(pose_b[2] - pose_a[2], 2 * math.pi) == pytest.approx(math.radians(20))
+
+
+def test_displacements_compose_in_the_robot_frame_and_reset():
+    sim = Simulator("corridor", seed=1)
+    sim.set_robot_pose(0.3, 0.1, 0.7)  # the robot frame is not the world's
+    a = sim.sweep(hold=True)
+    z1 = sim.displace_person(0.02, 0.05, 0.1, centre=(0.0, 0.0))
+    z2 = sim.displace_person(-0.03, 0.01, -0.25)
+    b = sim.sweep(hold=True)
+    ref, cur = np.array(a.truth["legs_robot"]), np.array(b.truth["legs_robot"])
+    assert np.allclose(_rigid(z1, _rigid(z2, cur)), ref)
+    assert sim.person_displacement[2] == pytest.approx(0.1 - 0.25)
+    sim.reset_person_displacement()
+    assert sim.person_displacement == (0.0, 0.0, 0.0)
+    c = sim.sweep(hold=True)
+    assert np.allclose(c.truth["legs_world"], a.truth["legs_world"])
+    # defaults untouched: no displacement, same scans as a fresh simulator
+    s1, s2 = Simulator("room", seed=5), Simulator("room", seed=5)
+    s2.displace_person(0.0, 0.0, 0.0)
+    assert np.array_equal(s1.sweep().ranges, s2.sweep().ranges, equal_nan=True)
+    with pytest.raises(ValueError):
+        Simulator("room", seed=5, person=False).displace_person(0.1, 0.0, 0.0)
+    with pytest.raises(ValueError):
+        sim.displace_person(float("nan"), 0.0, 0.0)
+
+
 def test_unicycle_kinematics_and_collisions():
     w = World(name="box").add_polygon([(-1, -1), (1, -1), (1, 1), (-1, 1)], "concrete")
     sim = Simulator(w, seed=0, person=False)

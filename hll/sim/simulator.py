@@ -141,6 +141,8 @@ class Simulator:
         self._pose = np.array(world.robot_pose, dtype=float)
         self._sweeps = 0
         self.collided = False
+        # rigid displacement of the target person (world frame): legs -> R(a) legs + t
+        self._disp = np.zeros(3)
 
         self.person: Optional[Walker] = None
         if person and world.person is not None:
@@ -280,7 +282,7 @@ class Simulator:
         ok = True
         r = float(self.person.leg_radius)
         for _ in range(max(1, int(round(max_duration / 0.1)))):
-            legs = self.person.legs(self.time - self._held)
+            legs = self._person_legs(self.time - self._held)
             d = legs.mean(axis=0) - self._pose[:2]
             err = float(_wrap(math.atan2(d[1], d[0]) - self._pose[2]))
             near = float(np.hypot(*(legs - self._pose[:2]).T).min()) - r
@@ -298,14 +300,125 @@ class Simulator:
         """The target person's body pose (x, y, heading) in the world now, or None."""
         if self.person is None:
             return None
-        pose = self.person.pose(self.time - self._held)
+        pose = self._person_pose(self.time - self._held)
         return tuple(float(q) for q in pose)  # type: ignore[return-value]
 
     def legs_world(self, t: Optional[float] = None) -> Optional[np.ndarray]:
         """The target person's leg centres (2, 2) in the world at time ``t`` (default now)."""
         if self.person is None:
             return None
-        return self.person.legs((self.time if t is None else t) - self._held)
+        return self._person_legs((self.time if t is None else t) - self._held)
+
+    # -- rigid displacement of the target person ----------------------------------
+
+    def _person_legs(self, t) -> np.ndarray:
+        """The target's leg centres (..., 2, 2) at actor time(s) ``t``, displaced."""
+        legs = self.person.legs(t)  # type: ignore[union-attr]
+        if not np.any(self._disp):
+            return legs
+        c, s = math.cos(self._disp[2]), math.sin(self._disp[2])
+        x, y = legs[..., 0], legs[..., 1]
+        return np.stack((c * x - s * y, s * x + c * y), axis=-1) + self._disp[:2]
+
+    def _person_pose(self, t) -> np.ndarray:
+        """The target's body pose(s) (..., 3) at actor time(s) ``t``, displaced."""
+        pose = self.person.pose(t)  # type: ignore[union-attr]
+        if not np.any(self._disp):
+            return pose
+        c, s = math.cos(self._disp[2]), math.sin(self._disp[2])
+        x, y = pose[..., 0], pose[..., 1]
+        return np.stack(
+            (
+                c * x - s * y + self._disp[0],
+                s * x + c * y + self._disp[1],
+                _wrap(pose[..., 2] + self._disp[2]),
+            ),
+            axis=-1,
+        )
+
+    @property
+    def person_displacement(self) -> Tuple[float, float, float]:
+        """The rigid displacement (tx, ty, a) now applied to the target (world frame).
+
+        Every leg centre c of the walker's gait is drawn at R(a) c + (tx, ty);
+        (0, 0, 0) unless :meth:`displace_person` was called.
+        """
+        return (float(self._disp[0]), float(self._disp[1]), float(self._disp[2]))
+
+    def displace_person(
+        self,
+        dx: float,
+        dy: float,
+        dphi: float,
+        centre: Optional[Sequence[float]] = None,
+    ) -> np.ndarray:
+        """Move the target person rigidly by a known motion, in the robot frame.
+
+        The whole leg pair is rotated by ``dphi`` (rad) about ``centre`` and
+        then translated by (``dx``, ``dy``) (m), all in the robot's frame
+        now.  The displacement composes with any earlier one and stays until
+        :meth:`reset_person_displacement`; the gait goes on underneath it.
+        Between two ``sweep(hold=True)`` it gives a pair whose true z is
+        known exactly while the legs are sensed anew in their new place (arcs,
+        cone, occlusion act as on the robot).  Nothing checks that the new
+        place is free: see :meth:`collides` and :meth:`World.clearance`.
+
+        Parameters
+        ----------
+        dx, dy : float
+            Translation (m) of the legs, robot frame.
+        dphi : float
+            Rotation (rad, counter-clockwise) of the legs about ``centre``.
+        centre : (2,) array_like, optional
+            Centre of the rotation (robot frame, m); default the midpoint of
+            the two legs now.
+
+        Returns
+        -------
+        (3,) ndarray
+            The true z = (dx, dy, phi) of a (reference, current) pair taken
+            before and after the displacement: the roto-translation mapping
+            current leg points m onto reference ones n (Eq. 5, as in
+            :class:`hll.match.Localization`), n = R(phi) m + (dx, dy), in
+            the robot frame.
+
+        Raises
+        ------
+        ValueError
+            Without a target person, or for non-finite arguments.
+        """
+        if self.person is None:
+            raise ValueError("no target person to displace")
+        q = np.array([dx, dy, dphi], dtype=float)
+        if centre is None:
+            legs = _rot_into(self._person_legs(self.time - self._held), self._pose)
+            p = legs.mean(axis=0)
+        else:
+            p = np.asarray(centre, dtype=float).reshape(2)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(p))):
+            raise ValueError("displace_person needs finite dx, dy, dphi and centre")
+        # robot frame: x' = R(dphi) (x - p) + p + d  ->  world frame via the robot pose
+        ca, sa = math.cos(dphi), math.sin(dphi)
+        r_a = np.array([[ca, -sa], [sa, ca]])
+        t_robot = p + q[:2] - r_a @ p
+        ch, sh = math.cos(self._pose[2]), math.sin(self._pose[2])
+        r_h = np.array([[ch, -sh], [sh, ch]])
+        # world: w' = Rh (R_a Rh^T (w - P) + t_robot) + P  =  R_a w + (P + Rh t_robot - R_a P)
+        pos = self._pose[:2]
+        t_world = pos + r_h @ t_robot - r_a @ pos
+        # compose with the displacement already applied: w -> R_a (R_old w + t_old) + t_world
+        self._disp = np.array(
+            [*(r_a @ self._disp[:2] + t_world), float(_wrap(self._disp[2] + dphi))]
+        )
+        # z maps current (displaced) onto reference: n = R(-dphi) (m - t_robot)
+        phi = -dphi
+        cp, sp = math.cos(phi), math.sin(phi)
+        t = -np.array([[cp, -sp], [sp, cp]]) @ t_robot
+        return np.array([t[0], t[1], phi])
+
+    def reset_person_displacement(self) -> None:
+        """Put the target back on its own path (undo :meth:`displace_person`)."""
+        self._disp = np.zeros(3)
 
     # -- sensing -----------------------------------------------------------------
 
@@ -315,7 +428,7 @@ class Simulator:
         n = len(times)
         if self.person:
             r = self.person.leg_radius
-            parts.append(np.concatenate((self.person.legs(times), np.full((n, 2, 1), r)), -1))
+            parts.append(np.concatenate((self._person_legs(times), np.full((n, 2, 1), r)), -1))
         if self.cat:
             pos = self.cat.position(times)
             parts.append(np.concatenate((pos, np.full((n, 1), self.cat.radius)), -1)[:, None])
@@ -513,7 +626,7 @@ class Simulator:
             "labels": [LABELS[c] if c >= 0 else None for c in codes],
         }
         if self.person is not None:
-            lw = self.person.legs(np.array([tmid, *actor_times]))
+            lw = self._person_legs(np.array([tmid, *actor_times]))
             lr = _rot_into(lw, pose)
             rad = self.person.leg_radius
             out.update(
@@ -521,7 +634,7 @@ class Simulator:
                 legs_robot=lr[0].tolist(),
                 leg_radius=rad,
                 pose=leg_pose(lr[0], [rad, rad]),
-                person_pose=self.person.pose(tmid).tolist(),
+                person_pose=self._person_pose(tmid).tolist(),
                 legs_robot_per_reading=lr[1:].tolist(),
                 pose_per_reading=leg_poses(lr[1:], [rad, rad]).tolist(),
             )
