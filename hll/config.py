@@ -113,11 +113,25 @@ class MatchConfig:
         Default search box of the population methods: the initial guess
         ± (dx [m], dy [m], phi [rad]); the paper's largest initial errors,
         ±0.25 m and ±45° (§VI-A, Experiment 5).
+    point_placement : str
+        Where a leg reading's point is put (``hll.pipeline.leg_points``).
+        ``"axis"``: on the beam axis at the measured range, as the HC-SR04
+        reports it (each leg becomes an arc as wide as the cone).
+        ``"compress"``: beam-aware; each leg's readings keep their ranges
+        but their bearings are drawn towards the leg's bearing (the middle
+        of its run) by alpha / (h + alpha), alpha being the angular radius of
+        a leg of radius mean(``LegConfig.wid``) / 2 and h
+        ``LegConfig.beam_half_angle``: the arc shrinks to the leg's size.
+        ``"circle"``: as ``compress``, and the point is put on the leg
+        circle (centre at the run's nearest range plus the radius).
+        Measured by ``python -m hll.experiments.matching --variants``
+        (docs/matching.md).
     """
 
     max_fev: int = 1000
     min_current: int = 3
     search_half_width: Tuple[float, float, float] = (0.25, 0.25, 0.7853981633974483)
+    point_placement: str = "axis"
 
 
 @dataclass(frozen=True)

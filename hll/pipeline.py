@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, List, Optional, Tuple
 
@@ -51,14 +52,71 @@ class LegExtraction:
         return None if self.target is None else self.target.kind
 
 
+#: Values of ``MatchConfig.point_placement``.
+PLACEMENTS = ("axis", "compress", "circle")
+
+
+def leg_points(scan: Scan, segments, config: Optional[Config] = None) -> np.ndarray:
+    """The points (M, 2) of a scan's leg readings, placed by ``config.match.point_placement``.
+
+    Parameters
+    ----------
+    scan : Scan
+        The raw scan.
+    segments : sequence of (int, int)
+        Reading index ranges (inclusive) of each leg (one range may hold two
+        legs together); readings without echo are skipped.
+    config : Config, optional
+
+    Returns
+    -------
+    (M, 2) ndarray
+        Robot frame, metres; in the order of the segments.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``point_placement``.
+    """
+    cfg = config or DEFAULT
+    mode = cfg.match.point_placement
+    if mode not in PLACEMENTS:
+        raise ValueError(f"unknown point_placement {mode!r}; one of {', '.join(PLACEMENTS)}")
+    rho = 0.25 * (cfg.legs.wid[0] + cfg.legs.wid[1])
+    h = cfg.legs.beam_half_angle
+    out = []
+    for a, z in segments:
+        idx = np.arange(a, z + 1)
+        idx = idx[scan.valid[idx]]
+        if not idx.size:
+            continue
+        r, b = scan.ranges[idx], scan.bearings[idx]
+        if mode != "axis":
+            d = float(r.min()) + rho  # the leg centre's range
+            beta = 0.5 * (b.min() + b.max())  # and bearing: the middle of its arc
+            alpha = math.asin(min(rho / d, 1.0))
+            b = beta + (b - beta) * alpha / (h + alpha)
+            if mode == "circle":
+                # the ray at bearing b meets the leg circle (centre d, beta) at range
+                # d cos(b - beta) - sqrt(rho^2 - d^2 sin^2(b - beta))
+                off = b - beta
+                disc = np.maximum(rho**2 - (d * np.sin(off)) ** 2, 0.0)
+                r = d * np.cos(off) - np.sqrt(disc)
+        out.append(np.column_stack((r * np.cos(b), r * np.sin(b))))
+    return np.concatenate(out) if out else np.empty((0, 2))
+
+
 def _finish(scan: Scan, cl: Clusters, moving: np.ndarray, config: Config, near) -> LegExtraction:
     refined = moving_readings(scan, cl, moving)
     patterns = find_leg_patterns(refined, config.legs)
     target = select_target(patterns, near)
     out = LegExtraction(scan, cl, moving, refined, patterns, target, config_legs=config.legs)
     if target is not None:
-        r, b = scan.ranges[target.indices], scan.bearings[target.indices]
-        out.points = np.column_stack((r * np.cos(b), r * np.sin(b)))
+        if config.match.point_placement == "axis":
+            r, b = scan.ranges[target.indices], scan.bearings[target.indices]
+            out.points = np.column_stack((r * np.cos(b), r * np.sin(b)))
+        else:
+            out.points = leg_points(scan, target.segments, config)
     return out
 
 

@@ -1,0 +1,385 @@
+"""Matching legs that really moved: rigid, known displacements re-sensed by the sonar.
+
+Protocol (issue 5, the matching half).  In each built-in environment the
+oracle follower keeps the walking person in range; then, per pair:
+
+1. the person is frozen (``Simulator.sweep(hold=True)``) and swept: the
+   *reference* scan;
+2. a true z = (dx, dy, phi) is drawn uniformly from a box (the paper's
+   initial-error boxes of §VI-A: Experiment 1 is ±0.05 m / ±9°, Experiment 5
+   ±0.25 m / ±45°) and the frozen leg pair is moved rigidly by the inverse
+   of z about the sensor (``Simulator.displace_person``), so that z maps the
+   *current* leg points onto the reference ones (Eq. 5) exactly;
+3. the displaced person is swept again: the *current* scan.  The legs are
+   re-sensed in the new place, so the cone's arcs, dropouts, occlusion by
+   the other leg and the distractors act as on the robot.
+
+Draws that would put a leg centre outside 0.20-0.65 m of the sensor, outside
+±70° of the robot's heading or into a static object are redrawn (so the
+boxes are sampled conditionally on the legs staying in the sonar's view).
+
+Both scans are then extracted as the robot loop does (DBSCAN, SCE between
+the pair, EFBLR: column ``efblr``) and, to isolate matching from detection,
+also by the simulator's truth labels (every reading whose first return is a
+target leg: column ``oracle``).  Newton starts at z0 = 0 and the
+metaheuristics search the box z0 ± ``MatchConfig.search_half_width`` (the
+paper's ±0.25 m / ±45°) around z0 = 0, as in the loop.
+
+A pair is a *success* when |dx|, |dy| < 0.075 m and |phi| < 0.075 rad (the
+paper's thresholds); ``given legs`` is the success rate over the pairs where
+extraction found legs in both scans, *translation ok* and *rotation ok* the
+rate of each half of the test on those pairs, and the median errors are over
+those pairs too.  ``legs`` is the fraction of pairs with legs in both scans.
+
+``python -m hll.experiments.matching --pairs 100 --out docs/matching.md``;
+``--variants`` adds rows for the variants of :data:`VARIANTS` (grid, RANSAC,
+point placement, symmetric matching).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from dataclasses import dataclass, replace
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from hll.config import DEFAULT, Config
+from hll.match import match_points
+from hll.pipeline import extract_legs, leg_points
+from hll.scan import Scan
+
+ENVS = ("corridor", "room", "concrete_wood", "stone_glass")
+THRESH = np.array([0.075, 0.075, 0.075])
+#: Boxes of the true z: (half width of dx and dy [m], of phi [deg]); the
+#: paper's Experiments 1, 2 and 5 (§VI-A).
+BOXES = ((0.05, 9.0), (0.10, 18.0), (0.25, 45.0))
+EXTRACTIONS = ("efblr", "oracle")
+#: Where a displaced leg centre may be: range (m) from the sensor, bearing (rad).
+LEG_RANGE = (0.20, 0.65)
+LEG_BEARING = math.radians(70.0)
+
+
+@dataclass
+class Pair:
+    """One reference/current scan pair with its true z."""
+
+    env: str
+    box: Tuple[float, float]
+    ref: Scan
+    cur: Scan
+    z: np.ndarray
+    legs_moved: float  # mean displacement (m) of the two leg centres
+
+
+def _rot(phi: float) -> np.ndarray:
+    c, s = math.cos(phi), math.sin(phi)
+    return np.array([[c, -s], [s, c]])
+
+
+def _legs_fit(sim, legs_robot: np.ndarray) -> bool:
+    """Whether leg centres (2, 2) in the robot frame are in view and in free space."""
+    d = np.hypot(legs_robot[:, 0], legs_robot[:, 1])
+    b = np.arctan2(legs_robot[:, 1], legs_robot[:, 0])
+    if np.any(d < LEG_RANGE[0]) or np.any(d > LEG_RANGE[1]) or np.any(np.abs(b) > LEG_BEARING):
+        return False
+    x, y, th = sim.robot_pose
+    w = legs_robot @ _rot(th).T + (x, y)
+    rad = float(sim.person.leg_radius)
+    return all(sim.world.clearance(float(p[0]), float(p[1])) > rad + 0.01 for p in w)
+
+
+def make_pairs(
+    env: str,
+    n: int,
+    box: Tuple[float, float],
+    seed: int,
+    config: Config = DEFAULT,
+    max_tries: int = 200,
+) -> List[Pair]:
+    """``n`` held, rigidly displaced, re-sensed pairs in ``env`` with z drawn from ``box``.
+
+    Parameters
+    ----------
+    env : str
+        A built-in environment (with its distractors).
+    n : int
+        Pairs wanted.
+    box : (float, float)
+        Half widths of the uniform draw of z: (dx and dy [m], phi [deg]).
+    seed : int
+        Seeds the simulator and the draws of z: one seed, one set of pairs.
+    config : Config
+        Parameters (the simulator's ``config.sim``).
+    max_tries : int
+        Draws of z per pair before the person walks on for another posture.
+
+    Returns
+    -------
+    list of Pair
+    """
+    from hll.sim import Simulator
+
+    sim = Simulator(env, seed=seed, config=config)
+    rng = np.random.default_rng([seed, int(round(1000 * box[0])), int(round(10 * box[1]))])
+    half = np.array([box[0], box[0], math.radians(box[1])])
+    pairs: List[Pair] = []
+    while len(pairs) < n:
+        sim.follow_person(distance=float(rng.uniform(0.15, 0.35)))
+        ref_legs = (sim.legs_world() - sim.robot_pose[:2]) @ _rot(sim.robot_pose[2])
+        if not _legs_fit(sim, ref_legs):
+            sim.follow_person()
+            continue
+        for _ in range(max_tries):
+            z = rng.uniform(-half, half)
+            cur_legs = (ref_legs - z[:2]) @ _rot(z[2])  # m = R(phi)^T (n - t)
+            if _legs_fit(sim, cur_legs):
+                break
+        else:
+            continue
+        a = sim.sweep(hold=True)
+        # the legs' motion: rotation by -phi about the sensor, then -R(-phi) t
+        d = -_rot(-z[2]) @ z[:2]
+        z_sim = sim.displace_person(d[0], d[1], -z[2], centre=(0.0, 0.0))
+        b = sim.sweep(hold=True)
+        sim.reset_person_displacement()
+        moved = float(np.mean(np.hypot(*(np.array(b.truth["legs_robot"]) - ref_legs).T)))
+        pairs.append(Pair(env, box, a, b, z_sim, moved))
+    return pairs
+
+
+def oracle_segments(scan: Scan) -> List[Tuple[int, int]]:
+    """Runs (first, last index) of consecutive readings labelled with one target leg."""
+    lab = scan.truth["labels"]
+    segs: List[Tuple[int, int]] = []
+    start = None
+    for i in range(len(lab) + 1):
+        cur = lab[i] if i < len(lab) else None
+        prev = lab[i - 1] if i > 0 else None
+        if start is not None and cur != prev:
+            segs.append((start, i - 1))
+            start = None
+        if start is None and cur in ("leg0", "leg1"):
+            start = i
+    return segs
+
+
+def _error(z_est: np.ndarray, z_true: np.ndarray) -> np.ndarray:
+    if not np.all(np.isfinite(z_est)):
+        return np.full(3, np.inf)
+    e = np.abs(z_est - z_true)
+    e[2] = abs(math.remainder(z_est[2] - z_true[2], 2 * math.pi))
+    return e
+
+
+def evaluate(
+    pairs: Sequence[Pair],
+    methods: Sequence[str],
+    config: Config = DEFAULT,
+    seed: int = 0,
+    extractions: Sequence[str] = EXTRACTIONS,
+) -> Dict[Tuple[str, str], np.ndarray]:
+    """Errors (n, 3) per (extraction, method); rows of inf where legs were missing."""
+    out: Dict[Tuple[str, str], np.ndarray] = {}
+    pts: Dict[str, List[Optional[Tuple[np.ndarray, np.ndarray]]]] = {}
+    for ex in extractions:
+        rows: List[Optional[Tuple[np.ndarray, np.ndarray]]] = []
+        for p in pairs:
+            if ex == "efblr":
+                er, ec = extract_legs(p.ref, p.cur, config=config)
+                ok = er.target is not None and ec.target is not None
+                rows.append((er.points, ec.points) if ok else None)
+            else:
+                pr = leg_points(p.ref, oracle_segments(p.ref), config)
+                pc = leg_points(p.cur, oracle_segments(p.cur), config)
+                rows.append((pr, pc) if min(len(pr), len(pc)) >= 3 else None)
+        pts[ex] = rows
+    for ex in extractions:
+        for m in methods:
+            errs = []
+            for k, (p, rc) in enumerate(zip(pairs, pts[ex])):
+                if rc is None:
+                    errs.append(np.full(3, np.nan))  # extraction failure
+                    continue
+                loc = match_points(rc[0], rc[1], method=m, seed=seed + k, config=config)
+                errs.append(_error(loc.z, p.z))
+            out[(ex, m)] = np.array(errs).reshape(-1, 3)
+    return out
+
+
+def summarise(e: np.ndarray) -> Dict[str, float]:
+    """Success figures of an error array (NaN rows: no legs; inf rows: no estimate)."""
+    legs = ~np.any(np.isnan(e), axis=1)
+    g = e[legs]
+    ok = np.all(g < THRESH, axis=1)
+    fin = np.all(np.isfinite(g), axis=1)
+    med = np.median(g[fin], axis=0) if fin.any() else np.full(3, np.nan)
+    p90 = np.percentile(g[fin][:, 2], 90) if fin.any() else np.nan
+    n_g = max(len(g), 1)
+    return {
+        "n": len(e),
+        "legs": legs.mean() if len(e) else 0.0,
+        "success": ok.sum() / max(len(e), 1),
+        "given_legs": ok.sum() / n_g,
+        "trans_ok": np.all(g[:, :2] < 0.075, axis=1).sum() / n_g,
+        "rot_ok": (g[:, 2] < 0.075).sum() / n_g,
+        "med_dx": med[0],
+        "med_dy": med[1],
+        "med_phi": med[2],
+        "p90_phi": p90,
+    }
+
+
+def _pct(v: float) -> str:
+    return f"{100 * v:.0f} %"
+
+
+def _med(s: Dict[str, float]) -> str:
+    return f"{1000 * s['med_dx']:.0f}, {1000 * s['med_dy']:.0f}, {1000 * s['med_phi']:.0f}"
+
+
+def _box_name(box: Tuple[float, float]) -> str:
+    return f"±{box[0]:.2f} m / ±{box[1]:g}°"
+
+
+HEADER = (
+    "| environment | box | extraction | method | legs | given legs | translation ok "
+    "| rotation ok | all pairs | median dx, dy, phi | p90 phi |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|"
+)
+
+
+def table_rows(env: str, box, res: Dict[Tuple[str, str], np.ndarray]) -> List[str]:
+    """Markdown rows of one (environment, box)."""
+    lines = []
+    for (ex, m), e in res.items():
+        s = summarise(e)
+        lines.append(
+            f"| {env} | {_box_name(box)} | {ex} | {m} | {_pct(s['legs'])} | "
+            f"**{_pct(s['given_legs'])}** | {_pct(s['trans_ok'])} | {_pct(s['rot_ok'])} | "
+            f"{_pct(s['success'])} | {_med(s)} | {1000 * s['p90_phi']:.0f} |"
+        )
+    return lines
+
+
+# -- variants -------------------------------------------------------------------------
+
+
+def _ndt(**kw) -> Callable[[Config], Config]:
+    return lambda c: replace(c, ndt=replace(c.ndt, **kw))
+
+
+def _match(**kw) -> Callable[[Config], Config]:
+    return lambda c: replace(c, match=replace(c.match, **kw))
+
+
+#: Variant name → (what it changes, config transform).
+VARIANTS: Dict[str, Tuple[str, Callable[[Config], Config]]] = {
+    "default": ("the defaults of hll.config", lambda c: c),
+    "cell0.05": ("NDT cell 5 cm", _ndt(cell_size=0.05)),
+    "cell0.15": ("NDT cell 15 cm", _ndt(cell_size=0.15)),
+    "cell0.20": ("NDT cell 20 cm", _ndt(cell_size=0.20)),
+    "cell0.30": ("NDT cell 30 cm", _ndt(cell_size=0.30)),
+    "k0.1": ("narrowness 0.1", _ndt(narrowness=0.1)),
+    "k1.0": ("narrowness 1.0 (isotropic cells)", _ndt(narrowness=1.0)),
+    "chi2_9.2": ("RANSAC gate chi2 99 % (9.21)", _ndt(ransac_chi2=9.21)),
+    "chi2_3.2": ("RANSAC gate chi2 80 % (3.22)", _ndt(ransac_chi2=3.22)),
+    "no_gf": ("no RANSAC/GF on the current points", _ndt(filter_current=False)),
+    "minpts5": ("cells need 5 points", _ndt(min_points=5)),
+    "compress": ("beam-aware: arcs shrunk to leg size", _match(point_placement="compress")),
+    "circle": ("beam-aware: points on a leg-circle model", _match(point_placement="circle")),
+}
+
+
+def run(
+    envs: Sequence[str],
+    boxes: Sequence[Tuple[float, float]],
+    pairs: int,
+    seed: int,
+    methods: Sequence[str],
+    variants: Sequence[str],
+    extractions: Sequence[str] = EXTRACTIONS,
+    config: Config = DEFAULT,
+) -> Dict[str, Dict[Tuple[str, Tuple[float, float]], Dict[Tuple[str, str], np.ndarray]]]:
+    """Errors by variant, (environment, box), (extraction, method)."""
+    data = {(e, b): make_pairs(e, pairs, b, seed, config) for e in envs for b in boxes}
+    out: Dict[str, Dict] = {}
+    for v in variants:
+        cfg = VARIANTS[v][1](config)
+        out[v] = {k: evaluate(p, methods, cfg, seed, extractions) for k, p in data.items()}
+    return out
+
+
+def pooled(res: Dict[Tuple[str, Tuple[float, float]], Dict[Tuple[str, str], np.ndarray]], box,
+           ex: str, m: str) -> Dict[str, float]:  # fmt: skip
+    """Summary over all environments of one box, extraction and method."""
+    e = np.concatenate([r[(ex, m)] for (env, b), r in res.items() if b == box])
+    return summarise(e)
+
+
+def report(results, envs, boxes, methods, extractions, header: str) -> str:
+    """The Markdown report: per-environment tables of ``default``, then the variants."""
+    lines = [header, ""]
+    if "default" in results:
+        lines += ["### Defaults, per environment", "", HEADER]
+        for env in envs:
+            for box in boxes:
+                lines += table_rows(env, box, results["default"][(env, box)])
+        lines.append("")
+    lines += [
+        "### Variants, all environments pooled (given legs; translation ok; rotation ok; "
+        "median phi error [mrad])",
+        "",
+        "| variant | what | box | extraction | method | given legs | translation ok "
+        "| rotation ok | median dx, dy, phi | p90 phi |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for v, res in results.items():
+        for box in boxes:
+            for ex in extractions:
+                for m in methods:
+                    s = pooled(res, box, ex, m)
+                    lines.append(
+                        f"| {v} | {VARIANTS[v][0]} | {_box_name(box)} | {ex} | {m} | "
+                        f"**{_pct(s['given_legs'])}** | {_pct(s['trans_ok'])} | "
+                        f"{_pct(s['rot_ok'])} | {_med(s)} | {1000 * s['p90_phi']:.0f} |"
+                    )
+    return "\n".join(lines)
+
+
+def _parse_box(text: str) -> Tuple[float, float]:
+    m, d = text.split(":")
+    return float(m), float(d)
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    """``python -m hll.experiments.matching``: print (and write) the Markdown report."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pairs", type=int, default=100, help="pairs per environment and box")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--envs", nargs="+", default=list(ENVS), choices=ENVS)
+    ap.add_argument("--boxes", nargs="+", type=_parse_box, default=list(BOXES),
+                    help="boxes of z as METRES:DEGREES, e.g. 0.25:45")  # fmt: skip
+    ap.add_argument("--methods", nargs="+", default=["newton", "cednlgsa"])
+    ap.add_argument("--extractions", nargs="+", default=list(EXTRACTIONS), choices=EXTRACTIONS)
+    ap.add_argument("--variants", nargs="+", default=["default"], choices=sorted(VARIANTS))
+    ap.add_argument("--out", help="also write the report to this Markdown file")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    res = run(args.envs, args.boxes, args.pairs, args.seed, args.methods, args.variants,
+              args.extractions)  # fmt: skip
+    cmd = "python -m hll.experiments.matching " + " ".join(sys.argv[1:] if argv is None else argv)
+    head = f"`{cmd.strip()}` ({time.perf_counter() - t0:.0f} s)"
+    rep = report(res, args.envs, args.boxes, args.methods, args.extractions, head)
+    print(rep)
+    if args.out:
+        with open(args.out, "w", encoding="utf-8") as fh:
+            fh.write(rep + "\n")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
