@@ -126,12 +126,18 @@ class MatchConfig:
         circle (centre at the run's nearest range plus the radius).
         Measured by ``python -m hll.experiments.matching --variants``
         (docs/matching.md).
+    symmetric : bool
+        Population methods minimise SF_rf(z) + SF_cr(z⁻¹): the current
+        points on the reference's field plus the reference's RANSAC/GD
+        inliers on a field built from the current points (both scans'
+        structure).  Newton ignores it.  Measured as above.
     """
 
     max_fev: int = 1000
     min_current: int = 3
     search_half_width: Tuple[float, float, float] = (0.25, 0.25, 0.7853981633974483)
     point_placement: str = "axis"
+    symmetric: bool = False
 
 
 @dataclass(frozen=True)

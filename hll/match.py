@@ -123,6 +123,28 @@ def estimate_covariance(
     return np.linalg.inv(positive_definite(h, min_curvature))
 
 
+def inverse_z(zs) -> np.ndarray:
+    """The inverse roto-translation of each row (..., 3): m = R(-phi) (n - t)."""
+    zs = np.asarray(zs, dtype=np.float64)
+    c, s = np.cos(zs[..., 2]), np.sin(zs[..., 2])
+    tx, ty = zs[..., 0], zs[..., 1]
+    return np.stack((-(c * tx + s * ty), s * tx - c * ty, -zs[..., 2]), axis=-1)
+
+
+def _symmetric(forward: SNDTObjective, back_grid: NDTGrid, ref_points: np.ndarray):
+    """fun and batch of SF_rf(z) + SF_cr(z⁻¹) (``MatchConfig.symmetric``)."""
+    back = back_grid.objective(ref_points)
+
+    def fun(z) -> float:
+        return forward.fun(z) + back.fun(inverse_z(z))
+
+    def batch(zs) -> np.ndarray:
+        zs = np.ascontiguousarray(zs, dtype=np.float64).reshape(-1, 3)
+        return forward.batch(zs) + back.batch(np.ascontiguousarray(inverse_z(zs)))
+
+    return fun, batch
+
+
 def match_points(
     ref_points,
     cur_points,
@@ -225,19 +247,24 @@ def match_points(
         if box is None:
             half = np.asarray(cfg.match.search_half_width)
             box = np.column_stack((start - half, start + half))
+        fun, batch = objective.fun, objective.batch
+        if cfg.match.symmetric:
+            fun, batch = _symmetric(objective, NDTGrid(cur, cfg.ndt), ref[grid.inliers])
         res = minimize(
-            objective.fun,
+            fun,
             box,
             method=method,
             x0=start,
-            batch=objective.batch,
+            batch=batch,
             max_fev=budget,
             rng=seed if rng is None else rng,
             config=cfg.optimize,
         )
     out.z, out.fun, out.nfev = res.x, res.fun, res.nfev
+    if method != "newton" and cfg.match.symmetric:
+        out.fun = objective.fun(res.x)  # SF of the current points alone, as documented
     out.converged_fev, out.message = res.converged_fev, res.message
-    if res.fun == 0.0:
+    if out.fun == 0.0:
         out.status = "no_overlap"
         out.z = np.full(3, np.nan)
         out.message = "no current point falls in a reference cell at the estimate"

@@ -116,3 +116,34 @@ def test_fuzzed_point_sets_give_a_status(ref, cur):
     assert loc.status in STATUSES
     if loc.ok:
         assert np.all(np.isfinite(loc.z)) and np.all(np.isfinite(loc.cov))
+
+
+def test_inverse_z_composes_to_identity():
+    from hll.match import inverse_z
+
+    rng = np.random.default_rng(3)
+    zs = rng.uniform([-0.3, -0.3, -1.0], [0.3, 0.3, 1.0], (5, 3))
+    pts = rng.uniform(-1, 1, (7, 2))
+    for z, zi in zip(zs, inverse_z(zs)):
+        assert np.allclose(apply_inverse(apply_inverse(pts, zi), z), pts)  # z o z^-1 = id
+        assert np.allclose(inverse_z(zi), z)
+
+
+def test_symmetric_matching_recovers_a_rigid_motion_and_reports_forward_sf(leg_cloud):
+    from dataclasses import replace
+
+    from hll.config import DEFAULT
+
+    z = np.array([0.06, -0.04, 0.3])
+    cur = apply_inverse(leg_cloud, z)
+    sym = replace(DEFAULT, match=replace(DEFAULT.match, symmetric=True))
+    a = match_points(leg_cloud, cur, method="cednlgsa", seed=1, config=sym)
+    b = match_points(leg_cloud, cur, method="cednlgsa", seed=1)
+    assert a.status in ("ok", "not_converged")
+    assert np.all(np.abs(a.z - z) < [0.01, 0.01, 0.02]), a.z
+    # fun is SF of the current points on the reference field, as without symmetry
+    from hll.ndt import NDTGrid, ransac_gf
+
+    grid = NDTGrid(leg_cloud, DEFAULT.ndt)
+    assert a.fun == pytest.approx(grid.objective(cur[ransac_gf(cur, DEFAULT.ndt)]).fun(a.z))
+    assert a.fun < 0 and b.fun < 0

@@ -291,6 +291,11 @@ VARIANTS: Dict[str, Tuple[str, Callable[[Config], Config]]] = {
     "minpts5": ("cells need 5 points", _ndt(min_points=5)),
     "compress": ("beam-aware: arcs shrunk to leg size", _match(point_placement="compress")),
     "circle": ("beam-aware: points on a leg-circle model", _match(point_placement="circle")),
+    "symmetric": ("both scans' fields: SF_rf(z) + SF_cr(z^-1)", _match(symmetric=True)),
+    "circle+symmetric": (
+        "leg-circle points and both fields",
+        _match(point_placement="circle", symmetric=True),
+    ),
 }
 
 
