@@ -92,6 +92,7 @@ EXPERIMENTS = {
     "optimizers": "hll.experiments.validate_optimizers",
     "ndt-tuning": "hll.experiments.ndt_tuning",
     "extraction": "hll.experiments.extraction",
+    "matching": "hll.experiments.matching",
     "table2": "hll.experiments.table2",
     "table3": "hll.experiments.table3",
     "all": "hll.experiments.report",

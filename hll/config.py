@@ -474,7 +474,7 @@ class FollowConfig:
         predicts the person at the end of the move.
     """
 
-    distance: float = 0.35
+    distance: float = 0.4
     k_v: float = 1.0 / 3.0
     k_omega: float = 1.0 / 3.0
     max_v: float = 0.35

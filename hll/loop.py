@@ -155,13 +155,16 @@ def cluster_fix(ex, near, gate: float, config: Config) -> Optional[tuple]:
 
     The fallback when EFBLR recognises no leg pattern in a scan (one leg
     hidden behind the other, a pose between patterns, legs merged into one
-    cluster at close range) but the person is tracked: the DBSCAN clusters
-    that SCE kept as moving (C_mov: a person who stood still gives no fix,
-    and none is needed), no wider than a pair of legs seen through the cone
-    (``2 * wid[1]`` plus the cone's smear at their range, so a wall is
-    never taken), placed like :func:`leg_position` places a pattern, within
-    ``gate`` of ``near``.  The nearest to ``near``, with any other such
-    cluster within ``2 * wid[1]`` of it (the other leg), is the fix.
+    cluster at close range, the stance leg removed by SCE) but the person
+    is tracked: the DBSCAN clusters no wider than a pair of legs seen
+    through the cone (``2 * wid[1]`` plus the cone's smear at their range,
+    so a long wall is never taken), placed like :func:`leg_position` places
+    a pattern, within ``gate`` of ``near``.  The nearest to ``near``, with
+    any other such cluster within ``2 * wid[1]`` of it (the other leg), is
+    the fix.  Static clusters count too: a stance leg or a person standing
+    still is static between two sweeps (taking only C_mov followed the
+    person for 24 cycles on average in the simulator, against 49 with
+    every cluster; the track's gate is what keeps the furniture out).
     """
     if near is None or ex.clusters.n_clusters == 0:
         return None
@@ -169,7 +172,7 @@ def cluster_fix(ex, near, gate: float, config: Config) -> Optional[tuple]:
     scan, lab = ex.scan, ex.clusters.labels
     wid_max, tan_cone = config.legs.wid[1], np.tan(config.legs.beam_half_angle)
     cand = []
-    for k in np.flatnonzero(ex.moving):
+    for k in range(ex.clusters.n_clusters):
         idx = np.flatnonzero(lab == k)
         r, b = scan.ranges[idx], scan.bearings[idx]
         xy = np.column_stack((r * np.cos(b), r * np.sin(b)))
