@@ -90,3 +90,35 @@ def moving_readings(scan: Scan, clusters: Clusters, moving: np.ndarray) -> Scan:
     """The *refined* scan: readings of moving clusters kept, all others NaN."""
     keep = np.isin(clusters.labels, np.flatnonzero(moving))
     return Scan(scan.bearings, np.where(keep, scan.ranges, np.nan), scan.timestamp, scan.truth)
+
+
+def stance_candidates(clusters: Clusters, moving: np.ndarray, radius: float) -> np.ndarray:
+    """Static clusters near a moving one: which may be a walker's standing leg.
+
+    A walker's stance leg stands still while the other leg swings, so its
+    centroids in the two sweeps form a static doublet (Eq. 1) and SCE
+    removes it, leaving one leg.  Such a cluster is only a *candidate*:
+    EFBLR gives it back solely as the second leg of a two-leg pattern
+    with a moving leg (:func:`hll.legs.find_stance_patterns`), so a static
+    wall or table near a walker stays eliminated.
+
+    Parameters
+    ----------
+    clusters : Clusters
+    moving : (K,) bool ndarray
+        SCE's C_mov membership of each cluster.
+    radius : float
+        Largest centroid distance (m) from a moving cluster.
+
+    Returns
+    -------
+    (K,) bool ndarray
+        The static clusters within ``radius`` of a moving cluster.
+    """
+    moving = np.asarray(moving, dtype=bool)
+    out = np.zeros(clusters.n_clusters, dtype=bool)
+    if radius <= 0 or not moving.any() or moving.all():
+        return out
+    c = clusters.centroids
+    d = np.linalg.norm(c[:, None, :] - c[None, moving, :], axis=2).min(axis=1)
+    return ~moving & (d <= radius)

@@ -336,11 +336,21 @@ class ClusterConfig:
         centroid closer than this are a static centroid doublet.  Sonar
         centroids of a static object jitter by about a centimetre between
         sweeps; a walking leg moves several centimetres per sweep.
+    stance_radius : float
+        A static cluster whose centroid is within this distance (m) of a
+        moving cluster's centroid in the same scan is a *stance candidate*:
+        the standing leg of a walker does not move between two sweeps, so
+        Eq. 1 removes it while the swinging leg stays.  A candidate is
+        given back to EFBLR only as the second leg of a two-leg pattern
+        whose other leg moved (:func:`hll.legs.find_stance_patterns`).  Our
+        addition to the paper's SCE; 0 disables it.  Two legs' centroids are
+        at most about stp(F) + wid = 0.6 m apart.
     """
 
     eps: float = 0.05
     min_samples: int = 3
     rd_th: float = 0.03
+    stance_radius: float = 0.5
 
 
 @dataclass(frozen=True)

@@ -241,6 +241,46 @@ def find_leg_patterns(scan: Scan, config: LegConfig = LegConfig()) -> List[LegPa
     return found
 
 
+def find_stance_patterns(
+    scan: Scan, restored: np.ndarray, config: LegConfig = LegConfig()
+) -> List[LegPattern]:
+    """Two-leg patterns that pair a moving leg with a restored stance leg.
+
+    ``scan`` is the refined scan with the stance candidates' readings put
+    back (``restored`` marks them, see
+    :func:`hll.clustering.stance_candidates`).  A pattern is kept only if
+    one of its legs is mostly moving readings and the other mostly restored
+    ones, and every restored leg is no wider than a leg (``wid``'s upper
+    limit): a wall or table behind a moving leg gives no pattern.
+    """
+    restored = np.asarray(restored, dtype=bool)
+    if not restored.any():
+        return []
+    rg = range_array(scan, config.s_max, config.despike)
+    geo = _Geometry(scan, rg, config)
+    out = []
+    for p in find_leg_patterns(scan, config):
+        if len(p.segments) < 2:
+            continue
+        kinds = []
+        for a, z in p.segments:
+            v = scan.valid[a : z + 1]
+            back = bool(v.any()) and restored[a : z + 1][v].mean() >= 0.5
+            if back and geo.width(a, z) > config.wid[1]:
+                break
+            kinds.append(back)
+        else:
+            if any(kinds) and not all(kinds):
+                out.append(p)
+    return out
+
+
+def merge_patterns(base: Sequence[LegPattern], extra: Sequence[LegPattern]) -> List[LegPattern]:
+    """``extra`` patterns, then the ``base`` ones that share no reading with them."""
+    taken = np.concatenate([p.indices for p in extra]) if extra else np.empty(0, np.intp)
+    return list(extra) + [p for p in base if not np.isin(p.indices, taken).any()]
+
+
 def select_target(
     patterns: Sequence[LegPattern], near: Optional[np.ndarray] = None, gate: float = 0.5
 ) -> Optional[LegPattern]:

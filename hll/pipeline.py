@@ -7,9 +7,21 @@ from typing import Any, List, Optional, Tuple
 
 import numpy as np
 
-from hll.clustering import Clusters, cluster_scan, moving_readings, static_cluster_elimination
+from hll.clustering import (
+    Clusters,
+    cluster_scan,
+    moving_readings,
+    stance_candidates,
+    static_cluster_elimination,
+)
 from hll.config import DEFAULT, Config, LegConfig
-from hll.legs import LegPattern, find_leg_patterns, select_target
+from hll.legs import (
+    LegPattern,
+    find_leg_patterns,
+    find_stance_patterns,
+    merge_patterns,
+    select_target,
+)
 from hll.match import Localization, match_points
 from hll.scan import Scan
 
@@ -34,6 +46,10 @@ class LegExtraction:
         The pattern taken as the target's legs.
     points : (M, 2) ndarray
         The target's leg points (robot frame, m); empty without a target.
+    stance : (K,) bool ndarray
+        Static clusters offered back to EFBLR as a possible standing leg
+        (:func:`hll.clustering.stance_candidates`); their readings are not
+        in ``refined``.
     """
 
     scan: Scan
@@ -44,6 +60,7 @@ class LegExtraction:
     target: Optional[LegPattern] = None
     points: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     config_legs: LegConfig = field(default_factory=LegConfig, repr=False)
+    stance: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     @property
     def pattern(self) -> Optional[str]:
@@ -54,8 +71,15 @@ class LegExtraction:
 def _finish(scan: Scan, cl: Clusters, moving: np.ndarray, config: Config, near) -> LegExtraction:
     refined = moving_readings(scan, cl, moving)
     patterns = find_leg_patterns(refined, config.legs)
+    stance = stance_candidates(cl, moving, config.cluster.stance_radius)
+    if stance.any():
+        both = moving_readings(scan, cl, moving | stance)
+        extra = find_stance_patterns(both, both.valid & ~refined.valid, config.legs)
+        patterns = merge_patterns(patterns, extra)
     target = select_target(patterns, near)
-    out = LegExtraction(scan, cl, moving, refined, patterns, target, config_legs=config.legs)
+    out = LegExtraction(
+        scan, cl, moving, refined, patterns, target, config_legs=config.legs, stance=stance
+    )
     if target is not None:
         r, b = scan.ranges[target.indices], scan.bearings[target.indices]
         out.points = np.column_stack((r * np.cos(b), r * np.sin(b)))

@@ -5,7 +5,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from hll.clustering import Clusters, cluster_scan, moving_readings, static_cluster_elimination
+from hll.clustering import (
+    Clusters,
+    cluster_scan,
+    moving_readings,
+    stance_candidates,
+    static_cluster_elimination,
+)
 from hll.config import ClusterConfig
 from hll.match import STATUSES
 from hll.pipeline import extract_legs, localize, localize_scans
@@ -49,6 +55,36 @@ def test_sce_without_clusters():
     empty = Clusters(np.full(3, -1), np.empty((0, 2)))
     ma, mb, d = static_cluster_elimination(empty, empty, 0.03)
     assert ma.size == mb.size == 0 and d == []
+
+
+def test_stance_candidates_are_static_clusters_near_a_moving_one():
+    c = Clusters(np.full(4, -1), np.array([[0.4, 0.1], [0.6, -0.1], [0.4, 0.9], [0.0, 0.0]]))
+    moving = np.array([True, False, False, False])
+    np.testing.assert_array_equal(stance_candidates(c, moving, 0.5), [False, True, False, True])
+    assert not stance_candidates(c, moving, 0.0).any()  # disabled
+    assert not stance_candidates(c, np.zeros(4, bool), 0.5).any()  # nothing moved
+
+
+def test_the_standing_leg_is_kept_with_the_swinging_one():
+    """The stance leg forms a static doublet with itself (Eq. 1); EFBLR gets it back."""
+    stance = (0.40, 0.12, 0.06)
+    a = sweep([stance, (0.62, -0.08, 0.06)], 1)
+    b = sweep([stance, (0.55, -0.10, 0.06)], 2)
+    for e in extract_legs(a, b):
+        assert e.pattern in ("SJM", "FWS")  # before: no pattern at all (one leg left)
+        bearing = np.degrees(np.arctan2(e.points[:, 1], e.points[:, 0]))
+        assert bearing.min() < -10 and bearing.max() > 10  # points of both legs
+        assert e.stance.sum() == 1 and not e.moving[e.stance].any()
+
+
+def test_a_static_box_beside_a_moving_leg_is_not_given_back():
+    box = (0.40, 0.30, 0.15)  # 30 cm wide: not a leg
+    a = sweep([box, (0.62, -0.08, 0.06)], 1)
+    b = sweep([box, (0.55, -0.10, 0.06)], 2)
+    for e in extract_legs(a, b):
+        if e.target is not None:
+            bearing = np.degrees(np.arctan2(e.points[:, 1], e.points[:, 0]))
+            assert bearing.max() < 15  # the box (bearing 37°) is not part of the legs
 
 
 def test_pipeline_finds_the_walking_legs_among_furniture():
