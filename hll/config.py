@@ -394,6 +394,20 @@ class LegConfig:
         Measure widths with the cone smear removed.  The paper's limits
         are for leg sizes; a 30° cone adds 2 r tan 15° (27 cm at 50 cm) to
         every object's apparent width, so raw chords never satisfy wid.
+    sweep_blur : float
+        Slack (m) added to the upper limit of ``tog`` in scans of moving
+        objects only (SCE's refined scan, ``find_leg_patterns(moving=True)``).
+        A sweep takes 5.5 s (2° steps) and the swinging leg moves at about
+        2.5 times the walking pace, so the legs move up to 0.3 m while the
+        beam passes over them and a legs-together blob comes out wider than
+        it is: on the simulator, every legs-together blob of a frozen
+        posture measures at most 0.40 m, the paper's limit, but those of a
+        walker spread to 0.6 m.  0.15 m took per-scan detection from 79 %
+        to 92 % (3°: 85 % to 90 %) with point precision unchanged
+        (``python -m hll.experiments.extraction``; 0.10: 89 %, 0.20: 93 %).
+        Our deviation from the paper, whose legs are measured still.  A
+        still scan keeps the paper's limit: an 80 cm drum at 75 cm measures
+        0.50 m, inside the slack, and a moving one would pass.
     """
 
     s_max: float = 0.85
@@ -406,6 +420,7 @@ class LegConfig:
     tog: Tuple[float, float] = (0.10, 0.40)
     beam_half_angle: float = 0.2094
     beam_aware: bool = True
+    sweep_blur: float = 0.15
 
 
 @dataclass(frozen=True)

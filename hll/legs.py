@@ -14,7 +14,8 @@ TLA       F R F R         both legs ``wid``, gap ``sin``, ranges within stp(J) l
 SJM       F R F R         both legs ``wid``, range difference ``stp_j``
 SJM       F F R / F R R   the near leg ``wid``, range difference ``stp_j`` (*)
 FWS       F F R / F R R   the near leg ``wid``, range difference ``stp_f``
-TLT       F R             width ``tog`` (legs together), or ``wid`` (one leg)
+TLT       F R             width ``tog`` (legs together, + ``sweep_blur``), or
+                          ``wid`` (one leg)
 ========  ==============  ==================================================
 
 (*) Our addition: under a 30° cone the near leg of a short jump hides the
@@ -30,6 +31,15 @@ its edge to h after, so an object subtending 2α is reported over 2α + 2h and
 a gap of 2γ over 2γ − 2h.  With ``beam_aware`` (default) widths and gaps are
 measured with that smear removed; the paper's leg limits cannot hold for raw
 chords under a 30° cone (a 12 cm leg at 50 cm appears 33 cm wide).
+
+Deviations from the paper, each measured on the simulator (README "Leg
+extraction", ``docs/extraction.md``):
+
+* ``sweep_blur``: a walker's legs move while the servo sweeps over them, so
+  a legs-together blob is allowed to exceed ``tog`` by this much;
+* stance legs (:func:`find_stance_patterns`): the standing leg of a walker,
+  removed by SCE as static, is given back as the second leg of a two-leg
+  pattern whose other leg moved.
 """
 
 from __future__ import annotations
@@ -154,9 +164,9 @@ class _Geometry:
         return 2.0 * r * np.sin(max(ext, 0.0) / 2)
 
 
-def _within(v: float, lim: Sequence[float], open_low: bool = False) -> bool:
+def _within(v: float, lim: Sequence[float], open_low: bool = False, slack: float = 0.0) -> bool:
     lo, hi = lim
-    return (lo < v if open_low else lo <= v) and v <= hi
+    return (lo < v if open_low else lo <= v) and v <= hi + slack
 
 
 def _segment(falling: Edge, rising: Edge) -> Tuple[int, int]:
@@ -177,15 +187,19 @@ def _pair(kind: str, near: Tuple[int, int], far: Tuple[int, int], dr: float, geo
     return [near, far] if ok else None
 
 
-def _match(kind: str, e: Sequence[Edge], geo: _Geometry, c: LegConfig):
-    """Segments if edges ``e`` form pattern ``kind`` under the limits, else None."""
+def _match(kind: str, e: Sequence[Edge], geo: _Geometry, c: LegConfig, blur: float = 0.0):
+    """Segments if edges ``e`` form pattern ``kind`` under the limits, else None.
+
+    ``blur`` is the slack on ``tog``'s upper limit (see ``sweep_blur``).
+    """
     ks = "".join(x.kind for x in e)
     if kind == "TLT":
         if ks != "FR":
             return None
         s = _segment(e[0], e[1])
         one_leg = _within(geo.width(*s), c.wid)
-        return [s] if one_leg or _within(geo.width(*s, cylinder=False), c.tog) else None
+        together = _within(geo.width(*s, cylinder=False), c.tog, slack=blur)
+        return [s] if one_leg or together else None
     if ks == "FRFR":  # two separate legs
         s1, s2 = _segment(e[0], e[1]), _segment(e[2], e[3])
         if not _within(geo.width(*s2), c.wid):
@@ -211,11 +225,26 @@ _FORMS = (
 )  # fmt: skip
 
 
-def find_leg_patterns(scan: Scan, config: LegConfig = LegConfig()) -> List[LegPattern]:
-    """All leg patterns of a (refined) scan, in priority order then by bearing."""
+def find_leg_patterns(
+    scan: Scan, config: LegConfig = LegConfig(), *, moving: bool = False
+) -> List[LegPattern]:
+    """All leg patterns of a (refined) scan, in priority order then by bearing.
+
+    Parameters
+    ----------
+    scan : Scan
+        The refined scan (or any scan).
+    config : LegConfig
+    moving : bool
+        The scan holds moving objects only (SCE's refined scan): a
+        legs-together blob may then exceed ``tog`` by ``sweep_blur``, the
+        legs having moved while the beam passed over them.  A still object
+        is held to the paper's limit.
+    """
     rg = range_array(scan, config.s_max, config.despike)
     edges = vertical_edges(rg, config.edge_threshold, background=config.s_max)
     geo = _Geometry(scan, rg, config)
+    blur = config.sweep_blur if moving else 0.0
     used = np.zeros(len(edges), dtype=bool)
     found: List[LegPattern] = []
     for kind, n in _FORMS:
@@ -224,7 +253,7 @@ def find_leg_patterns(scan: Scan, config: LegConfig = LegConfig()) -> List[LegPa
             if used[j : j + n].any():
                 j += 1
                 continue
-            segs = _match(kind, edges[j : j + n], geo, config)
+            segs = _match(kind, edges[j : j + n], geo, config, blur)
             if segs is None:
                 j += 1
                 continue
@@ -259,7 +288,7 @@ def find_stance_patterns(
     rg = range_array(scan, config.s_max, config.despike)
     geo = _Geometry(scan, rg, config)
     out = []
-    for p in find_leg_patterns(scan, config):
+    for p in find_leg_patterns(scan, config, moving=True):
         if len(p.segments) < 2:
             continue
         kinds = []

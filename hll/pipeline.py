@@ -70,7 +70,7 @@ class LegExtraction:
 
 def _finish(scan: Scan, cl: Clusters, moving: np.ndarray, config: Config, near) -> LegExtraction:
     refined = moving_readings(scan, cl, moving)
-    patterns = find_leg_patterns(refined, config.legs)
+    patterns = find_leg_patterns(refined, config.legs, moving=True)
     stance = stance_candidates(cl, moving, config.cluster.stance_radius)
     if stance.any():
         both = moving_readings(scan, cl, moving | stance)

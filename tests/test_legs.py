@@ -23,8 +23,8 @@ def crafted(*objects, n=91):
     return Scan(np.radians(deg), r)
 
 
-def kinds(scan, cfg=RAW):
-    return [p.kind for p in find_leg_patterns(scan, cfg)]
+def kinds(scan, cfg=RAW, moving=False):
+    return [p.kind for p in find_leg_patterns(scan, cfg, moving=moving)]
 
 
 def test_edges_are_classified_and_merged():
@@ -57,6 +57,15 @@ def test_fws_forward_straddle_both_orders():
 def test_tlt_legs_together_and_single_leg():
     assert kinds(crafted((-16, 16, 0.45))) == ["TLT"]  # ~25 cm together
     assert kinds(crafted((-8, 8, 0.45))) == ["TLT"]  # one 12.5 cm leg
+
+
+def test_tlt_legs_together_stretched_by_the_sweep():
+    # a walker's legs-together blob is widened by the legs' motion during the sweep
+    blurred = crafted((-30, 30, 0.45))  # 45 cm: over tog (40 cm), within the blur
+    assert kinds(blurred, moving=True) == ["TLT"]
+    assert kinds(blurred, replace(RAW, sweep_blur=0.0), moving=True) == []  # the paper's tog
+    assert kinds(blurred) == []  # a still object gets no slack
+    assert kinds(crafted((-42, 42, 0.45)), moving=True) == []  # 60 cm: no pair of legs
 
 
 @pytest.mark.parametrize(
