@@ -24,7 +24,11 @@ straddle, told apart from it by the step length.
 
 Patterns are searched in that priority order (two legs apart before a
 forward straddle before legs together); the edges of a found pattern are
-consumed before the next search.
+consumed before the next search.  A leg segment that reaches the first or
+last bearing of the sweep is refused: the object may go on beyond the field
+of view, so its width, on which every limit rests, is not measured (static
+objects cut by the border shift their centroid between sweeps, survive SCE
+and were the commonest false target).
 
 Beam-aware measurement: a cone of half-angle h sees an object from h before
 its edge to h after, so an object subtending 2α is reported over 2α + 2h and
@@ -256,6 +260,9 @@ def find_leg_patterns(
             segs = _match(kind, edges[j : j + n], geo, config, blur)
             if segs is None:
                 j += 1
+                continue
+            if any(a == 0 or z == len(rg) - 1 for a, z in segs):
+                j += 1  # cut by the sweep's border: its width is not measured
                 continue
             idx = np.concatenate([np.arange(a, z + 1) for a, z in segs])
             idx = idx[scan.valid[idx]]

@@ -81,6 +81,12 @@ def test_look_alikes_are_rejected(name, objects):
     assert kinds(crafted(*objects)) == [], name
 
 
+def test_objects_cut_by_the_sweep_border_are_not_legs():
+    assert kinds(crafted((-70, -54, 0.45))) == ["TLT"]  # a leg-sized object...
+    assert kinds(crafted((-90, -74, 0.45))) == []  # ...whose extent the sweep cut
+    assert kinds(crafted((74, 90, 0.45))) == []
+
+
 def test_priority_and_edge_consumption():
     s = crafted((-80, -64, 0.40), (-52, -36, 0.41), (30, 50, 0.45))
     found = find_leg_patterns(s, RAW)
