@@ -128,3 +128,14 @@ def test_empty_and_all_nan_scans_give_statuses():
 def test_fuzzed_scans_never_raise(r1, r2):
     loc = localize(Scan(BEARINGS, r1), Scan(BEARINGS, r2))
     assert loc.status in STATUSES
+
+
+def test_extraction_experiment_runs_at_another_servo_step(capsys):
+    from hll.experiments import extraction
+
+    assert extraction.main(["--pairs", "1", "--envs", "corridor", "--methods", "newton",
+                            "--step-deg", "3"]) == 0  # fmt: skip
+    out = capsys.readouterr().out
+    assert out.startswith("`python -m hll.experiments.extraction --pairs 1")
+    assert "--step-deg 3" in out
+    assert "| corridor | 2/2 |" in out  # both sweeps of the pair saw the legs

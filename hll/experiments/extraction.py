@@ -15,18 +15,21 @@ Leg detection is scored per reading against the simulator's labels
 Matching success uses the paper's thresholds (|dx|, |dy| < 0.075 m,
 |phi| < 0.075 rad); errors are reported per axis.
 
-``python -m hll.experiments.extraction --pairs 200`` (the README's figures).
+``python -m hll.experiments.extraction --pairs 200`` (the README's figures);
+``--step-deg 3`` runs the simulated servo at 3° steps (``docs/extraction.md``
+has both).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from hll.config import DEFAULT, Config
+from hll.config import DEFAULT, Config, with_servo_step
 from hll.match import match_points
 from hll.pipeline import extract_legs
 
@@ -97,7 +100,7 @@ def evaluate_env(
     """Detection and matching figures of one environment."""
     from hll.sim import Simulator
 
-    sim = Simulator(env, seed=seed)
+    sim = Simulator(env, seed=seed, config=config)
     det = dict(tp=0, fp=0, fn=0, scans=0, with_legs=0, detected=0, found=0)
     errs: Dict[str, Dict[str, List[np.ndarray]]] = {
         proto: {m: [] for m in methods} for proto in ("walking", "static")
@@ -191,12 +194,20 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--envs", nargs="+", default=list(ENVS), choices=ENVS)
     ap.add_argument("--methods", nargs="+", default=["newton", "cednlgsa"])
+    ap.add_argument(
+        "--step-deg", type=float, default=None, help="simulated servo step (default: config's, 2°)"
+    )
     ap.add_argument("--out", help="also write the report to this Markdown file")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    rows = [evaluate_env(e, args.pairs, args.seed, args.methods, DEFAULT) for e in args.envs]
+    cfg = DEFAULT if args.step_deg is None else with_servo_step(DEFAULT, args.step_deg)
+    rows = [evaluate_env(e, args.pairs, args.seed, args.methods, cfg) for e in args.envs]
     rep = format_report(rows, args.methods)
-    cmd = "python -m hll.experiments.extraction " + " ".join(argv or [])
+    shown = list(sys.argv[1:] if argv is None else argv)
+    if "--out" in shown:  # the report's header names the run, not where it went
+        i = shown.index("--out")
+        del shown[i : i + 2]
+    cmd = "python -m hll.experiments.extraction " + " ".join(shown)
     rep = f"`{cmd.strip()}` ({time.perf_counter() - t0:.0f} s)\n\n" + rep
     print(rep)
     if args.out:
