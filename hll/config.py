@@ -356,11 +356,21 @@ class ClusterConfig:
         centroid closer than this are a static centroid doublet.  Sonar
         centroids of a static object jitter by about a centimetre between
         sweeps; a walking leg moves several centimetres per sweep.
+    stance_radius : float
+        A static cluster whose centroid is within this distance (m) of a
+        moving cluster's centroid in the same scan is a *stance candidate*:
+        the standing leg of a walker does not move between two sweeps, so
+        Eq. 1 removes it while the swinging leg stays.  A candidate is
+        given back to EFBLR only as the second leg of a two-leg pattern
+        whose other leg moved (:func:`hll.legs.find_stance_patterns`).  Our
+        addition to the paper's SCE; 0 disables it.  Two legs' centroids are
+        at most about stp(F) + wid = 0.6 m apart.
     """
 
     eps: float = 0.05
     min_samples: int = 3
     rd_th: float = 0.03
+    stance_radius: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -404,6 +414,20 @@ class LegConfig:
         Measure widths with the cone smear removed.  The paper's limits
         are for leg sizes; a 30° cone adds 2 r tan 15° (27 cm at 50 cm) to
         every object's apparent width, so raw chords never satisfy wid.
+    sweep_blur : float
+        Slack (m) added to the upper limit of ``tog`` in scans of moving
+        objects only (SCE's refined scan, ``find_leg_patterns(moving=True)``).
+        A sweep takes 5.5 s (2° steps) and the swinging leg moves at about
+        2.5 times the walking pace, so the legs move up to 0.3 m while the
+        beam passes over them and a legs-together blob comes out wider than
+        it is: on the simulator, every legs-together blob of a frozen
+        posture measures at most 0.40 m, the paper's limit, but those of a
+        walker spread to 0.6 m.  0.15 m took per-scan detection from 79 %
+        to 92 % (3°: 85 % to 90 %) with point precision unchanged
+        (``python -m hll.experiments.extraction``; 0.10: 89 %, 0.20: 93 %).
+        Our deviation from the paper, whose legs are measured still.  A
+        still scan keeps the paper's limit: an 80 cm drum at 75 cm measures
+        0.50 m, inside the slack, and a moving one would pass.
     """
 
     s_max: float = 0.85
@@ -416,6 +440,7 @@ class LegConfig:
     tog: Tuple[float, float] = (0.10, 0.40)
     beam_half_angle: float = 0.2094
     beam_aware: bool = True
+    sweep_blur: float = 0.15
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,8 @@ TLA       F R F R         both legs ``wid``, gap ``sin``, ranges within stp(J) l
 SJM       F R F R         both legs ``wid``, range difference ``stp_j``
 SJM       F F R / F R R   the near leg ``wid``, range difference ``stp_j`` (*)
 FWS       F F R / F R R   the near leg ``wid``, range difference ``stp_f``
-TLT       F R             width ``tog`` (legs together), or ``wid`` (one leg)
+TLT       F R             width ``tog`` (legs together, + ``sweep_blur``), or
+                          ``wid`` (one leg)
 ========  ==============  ==================================================
 
 (*) Our addition: under a 30° cone the near leg of a short jump hides the
@@ -23,13 +24,26 @@ straddle, told apart from it by the step length.
 
 Patterns are searched in that priority order (two legs apart before a
 forward straddle before legs together); the edges of a found pattern are
-consumed before the next search.
+consumed before the next search.  A leg segment that reaches the first or
+last bearing of the sweep is refused: the object may go on beyond the field
+of view, so its width, on which every limit rests, is not measured (static
+objects cut by the border shift their centroid between sweeps, survive SCE
+and were the commonest false target).
 
 Beam-aware measurement: a cone of half-angle h sees an object from h before
 its edge to h after, so an object subtending 2α is reported over 2α + 2h and
 a gap of 2γ over 2γ − 2h.  With ``beam_aware`` (default) widths and gaps are
 measured with that smear removed; the paper's leg limits cannot hold for raw
 chords under a 30° cone (a 12 cm leg at 50 cm appears 33 cm wide).
+
+Deviations from the paper, each measured on the simulator (README "Leg
+extraction", ``docs/extraction.md``):
+
+* ``sweep_blur``: a walker's legs move while the servo sweeps over them, so
+  a legs-together blob is allowed to exceed ``tog`` by this much;
+* stance legs (:func:`find_stance_patterns`): the standing leg of a walker,
+  removed by SCE as static, is given back as the second leg of a two-leg
+  pattern whose other leg moved.
 """
 
 from __future__ import annotations
@@ -154,9 +168,9 @@ class _Geometry:
         return 2.0 * r * np.sin(max(ext, 0.0) / 2)
 
 
-def _within(v: float, lim: Sequence[float], open_low: bool = False) -> bool:
+def _within(v: float, lim: Sequence[float], open_low: bool = False, slack: float = 0.0) -> bool:
     lo, hi = lim
-    return (lo < v if open_low else lo <= v) and v <= hi
+    return (lo < v if open_low else lo <= v) and v <= hi + slack
 
 
 def _segment(falling: Edge, rising: Edge) -> Tuple[int, int]:
@@ -177,15 +191,19 @@ def _pair(kind: str, near: Tuple[int, int], far: Tuple[int, int], dr: float, geo
     return [near, far] if ok else None
 
 
-def _match(kind: str, e: Sequence[Edge], geo: _Geometry, c: LegConfig):
-    """Segments if edges ``e`` form pattern ``kind`` under the limits, else None."""
+def _match(kind: str, e: Sequence[Edge], geo: _Geometry, c: LegConfig, blur: float = 0.0):
+    """Segments if edges ``e`` form pattern ``kind`` under the limits, else None.
+
+    ``blur`` is the slack on ``tog``'s upper limit (see ``sweep_blur``).
+    """
     ks = "".join(x.kind for x in e)
     if kind == "TLT":
         if ks != "FR":
             return None
         s = _segment(e[0], e[1])
         one_leg = _within(geo.width(*s), c.wid)
-        return [s] if one_leg or _within(geo.width(*s, cylinder=False), c.tog) else None
+        together = _within(geo.width(*s, cylinder=False), c.tog, slack=blur)
+        return [s] if one_leg or together else None
     if ks == "FRFR":  # two separate legs
         s1, s2 = _segment(e[0], e[1]), _segment(e[2], e[3])
         if not _within(geo.width(*s2), c.wid):
@@ -211,11 +229,26 @@ _FORMS = (
 )  # fmt: skip
 
 
-def find_leg_patterns(scan: Scan, config: LegConfig = LegConfig()) -> List[LegPattern]:
-    """All leg patterns of a (refined) scan, in priority order then by bearing."""
+def find_leg_patterns(
+    scan: Scan, config: LegConfig = LegConfig(), *, moving: bool = False
+) -> List[LegPattern]:
+    """All leg patterns of a (refined) scan, in priority order then by bearing.
+
+    Parameters
+    ----------
+    scan : Scan
+        The refined scan (or any scan).
+    config : LegConfig
+    moving : bool
+        The scan holds moving objects only (SCE's refined scan): a
+        legs-together blob may then exceed ``tog`` by ``sweep_blur``, the
+        legs having moved while the beam passed over them.  A still object
+        is held to the paper's limit.
+    """
     rg = range_array(scan, config.s_max, config.despike)
     edges = vertical_edges(rg, config.edge_threshold, background=config.s_max)
     geo = _Geometry(scan, rg, config)
+    blur = config.sweep_blur if moving else 0.0
     used = np.zeros(len(edges), dtype=bool)
     found: List[LegPattern] = []
     for kind, n in _FORMS:
@@ -224,9 +257,12 @@ def find_leg_patterns(scan: Scan, config: LegConfig = LegConfig()) -> List[LegPa
             if used[j : j + n].any():
                 j += 1
                 continue
-            segs = _match(kind, edges[j : j + n], geo, config)
+            segs = _match(kind, edges[j : j + n], geo, config, blur)
             if segs is None:
                 j += 1
+                continue
+            if any(a == 0 or z == len(rg) - 1 for a, z in segs):
+                j += 1  # cut by the sweep's border: its width is not measured
                 continue
             idx = np.concatenate([np.arange(a, z + 1) for a, z in segs])
             idx = idx[scan.valid[idx]]
@@ -239,6 +275,46 @@ def find_leg_patterns(scan: Scan, config: LegConfig = LegConfig()) -> List[LegPa
             used[j : j + n] = True
             j += n
     return found
+
+
+def find_stance_patterns(
+    scan: Scan, restored: np.ndarray, config: LegConfig = LegConfig()
+) -> List[LegPattern]:
+    """Two-leg patterns that pair a moving leg with a restored stance leg.
+
+    ``scan`` is the refined scan with the stance candidates' readings put
+    back (``restored`` marks them, see
+    :func:`hll.clustering.stance_candidates`).  A pattern is kept only if
+    one of its legs is mostly moving readings and the other mostly restored
+    ones, and every restored leg is no wider than a leg (``wid``'s upper
+    limit): a wall or table behind a moving leg gives no pattern.
+    """
+    restored = np.asarray(restored, dtype=bool)
+    if not restored.any():
+        return []
+    rg = range_array(scan, config.s_max, config.despike)
+    geo = _Geometry(scan, rg, config)
+    out = []
+    for p in find_leg_patterns(scan, config, moving=True):
+        if len(p.segments) < 2:
+            continue
+        kinds = []
+        for a, z in p.segments:
+            v = scan.valid[a : z + 1]
+            back = bool(v.any()) and restored[a : z + 1][v].mean() >= 0.5
+            if back and geo.width(a, z) > config.wid[1]:
+                break
+            kinds.append(back)
+        else:
+            if any(kinds) and not all(kinds):
+                out.append(p)
+    return out
+
+
+def merge_patterns(base: Sequence[LegPattern], extra: Sequence[LegPattern]) -> List[LegPattern]:
+    """``extra`` patterns, then the ``base`` ones that share no reading with them."""
+    taken = np.concatenate([p.indices for p in extra]) if extra else np.empty(0, np.intp)
+    return list(extra) + [p for p in base if not np.isin(p.indices, taken).any()]
 
 
 def select_target(

@@ -8,9 +8,21 @@ from typing import Any, List, Optional, Tuple
 
 import numpy as np
 
-from hll.clustering import Clusters, cluster_scan, moving_readings, static_cluster_elimination
+from hll.clustering import (
+    Clusters,
+    cluster_scan,
+    moving_readings,
+    stance_candidates,
+    static_cluster_elimination,
+)
 from hll.config import DEFAULT, Config, LegConfig
-from hll.legs import LegPattern, find_leg_patterns, select_target
+from hll.legs import (
+    LegPattern,
+    find_leg_patterns,
+    find_stance_patterns,
+    merge_patterns,
+    select_target,
+)
 from hll.match import Localization, match_points
 from hll.scan import Scan
 
@@ -35,6 +47,10 @@ class LegExtraction:
         The pattern taken as the target's legs.
     points : (M, 2) ndarray
         The target's leg points (robot frame, m); empty without a target.
+    stance : (K,) bool ndarray
+        Static clusters offered back to EFBLR as a possible standing leg
+        (:func:`hll.clustering.stance_candidates`); their readings are not
+        in ``refined``.
     """
 
     scan: Scan
@@ -45,6 +61,7 @@ class LegExtraction:
     target: Optional[LegPattern] = None
     points: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     config_legs: LegConfig = field(default_factory=LegConfig, repr=False)
+    stance: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     @property
     def pattern(self) -> Optional[str]:
@@ -110,9 +127,16 @@ def _finish(
     scan: Scan, cl: Clusters, moving: np.ndarray, config: Config, near, gate: float = 0.5
 ) -> LegExtraction:
     refined = moving_readings(scan, cl, moving)
-    patterns = find_leg_patterns(refined, config.legs)
+    patterns = find_leg_patterns(refined, config.legs, moving=True)
+    stance = stance_candidates(cl, moving, config.cluster.stance_radius)
+    if stance.any():
+        both = moving_readings(scan, cl, moving | stance)
+        extra = find_stance_patterns(both, both.valid & ~refined.valid, config.legs)
+        patterns = merge_patterns(patterns, extra)
     target = select_target(patterns, near, gate)
-    out = LegExtraction(scan, cl, moving, refined, patterns, target, config_legs=config.legs)
+    out = LegExtraction(
+        scan, cl, moving, refined, patterns, target, config_legs=config.legs, stance=stance
+    )
     if target is not None:
         if config.match.point_placement == "axis":
             r, b = scan.ranges[target.indices], scan.bearings[target.indices]
