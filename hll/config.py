@@ -484,6 +484,11 @@ class FollowConfig:
         A fix whose readings' median range exceeds ``far_range`` (m) is
         trusted only to ``sigma_far`` (m): near the 80 cm limit the far
         side of the legs is cut off and the fix falls short.
+    search_range : float
+        After a cycle without the person, the robot drives as if they were
+        at least this far (m) along the predicted bearing
+        (:func:`hll.loop.search_aim`): beyond the sonar's 80 cm, since
+        they were not seen within it.
     min_gap : float
         Closest (m) the robot may drive to where the person is when a
         move starts (robot radius 0.12 m + a leg and a hip: 0.3 m).
@@ -510,9 +515,10 @@ class FollowConfig:
     max_speed: float = 1.5
     lost_cycles: int = 3
     move_s: float = 3.0
-    gate: Tuple[float, float] = (0.3, 0.6)
+    gate: Tuple[float, float] = (0.3, 1.0)
     cluster_margin: float = 0.1
     min_gap: float = 0.3
+    search_range: float = 1.2
     far_range: float = 0.65
     sigma_far: float = 0.25
 

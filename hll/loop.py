@@ -447,9 +447,11 @@ def run_loop(
                     # reference sweep, so they stay in range through the pair
                     t_aim = platform.now() + cfg.follow.move_s + 0.5 * sweep_period(ref, cur)
                     now_robot = to_robot(pose, tracker.at(platform.now()))
-                    v, w = follow_command(
-                        to_robot(pose, tracker.at(t_aim)), cfg.follow, person_now=now_robot
-                    )
+                    aim = to_robot(pose, tracker.at(t_aim))
+                    if not fixes:
+                        aim = search_aim(aim, cfg.follow.search_range)
+                        now_robot = search_aim(now_robot, cfg.follow.search_range)
+                    v, w = follow_command(aim, cfg.follow, person_now=now_robot)
                 r = CycleRecord(
                     cycle=k,
                     time=t_now,
@@ -500,6 +502,24 @@ def run_loop(
         if rec is not None:
             rec.close()
     return result
+
+
+def search_aim(target, search_range: float) -> np.ndarray:
+    """``target`` (robot frame) pushed out along its bearing to ``search_range`` at least.
+
+    After a pair of sweeps without the person, the track still predicts
+    them, but they cannot be where the sonar would have seen them: a
+    person who was not found in range has walked out of it (the paper's
+    follower has no other sensor).  The robot then follows the predicted
+    bearing beyond the sonar's range, to find them again next cycle.
+    """
+    t = np.asarray(target, dtype=np.float64)
+    rho = float(np.hypot(*t))
+    if rho >= search_range:
+        return t
+    if rho < 1e-9:
+        return np.array([search_range, 0.0])
+    return t * (search_range / rho)
 
 
 def sweep_period(ref: Scan, cur: Scan) -> float:

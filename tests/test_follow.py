@@ -82,3 +82,14 @@ def test_a_far_fix_moves_the_track_less():
         tr.update(0.0, [0.0, 0.0])
         tr.update(1.0, [0.3, 0.0], sigma=sigma)
     assert 0.0 < far.position[0] < near.position[0]
+
+
+def test_follow_command_never_drives_into_a_standing_person():
+    cfg = FollowConfig()
+    far_target = (1.5, 0.0)  # the track expects the person far ahead ...
+    v, _ = follow_command(far_target, cfg)
+    assert v == cfg.max_v
+    v, _ = follow_command(far_target, cfg, person_now=(0.5, 0.0))  # ... but they stand here
+    assert v * cfg.move_s == pytest.approx(0.5 - cfg.min_gap)
+    v, _ = follow_command(far_target, cfg, person_now=(0.2, 0.1))
+    assert v == 0.0

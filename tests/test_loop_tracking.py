@@ -5,7 +5,7 @@ import pytest
 
 from hll.config import DEFAULT
 from hll.follow import PersonTracker, to_robot
-from hll.loop import cluster_fix, fix_sigma, track_scans
+from hll.loop import cluster_fix, fix_sigma, pattern_position, search_aim, track_scans
 from hll.pipeline import extract_legs
 from hll.sim import Simulator
 
@@ -81,3 +81,35 @@ def test_far_fixes_are_trusted_less():
     far_idx = idx[scan.ranges[idx] > f.far_range][:5]
     assert fix_sigma(scan, near_idx, DEFAULT) == f.sigma_position
     assert fix_sigma(scan, far_idx, DEFAULT) == f.sigma_far
+
+
+def test_search_aim_looks_beyond_the_sonar_range():
+    np.testing.assert_allclose(search_aim([0.3, 0.4], 1.2), [0.72, 0.96])
+    np.testing.assert_allclose(search_aim([2.0, 0.0], 1.2), [2.0, 0.0])  # already beyond
+    np.testing.assert_allclose(search_aim([0.0, 0.0], 1.2), [1.2, 0.0])
+
+
+def test_pattern_position_averages_the_legs_and_drops_a_stray_far_leg():
+    from hll.legs import LegPattern
+    from hll.scan import Scan
+
+    rho = 0.25 * sum(DEFAULT.legs.wid)
+    deg = np.arange(-90.0, 91.0, 3.0)
+    at = {d: int(i) for i, d in enumerate(deg)}
+    ranges = np.full(deg.size, np.nan)
+    ranges[at[-6] : at[0] + 1] = 0.40  # one leg at -6..0 deg (centre -3)
+    ranges[at[6] : at[12] + 1] = 0.60  # the other 20 cm further, at +6..+12 deg (9)
+    scan = Scan(np.radians(deg), ranges)
+    segs = [(at[-6], at[0]), (at[6], at[12])]
+    two = LegPattern("FWS", (), segs, np.flatnonzero(scan.valid))
+
+    def centre(r, b_deg):
+        return (r + rho) * np.array([np.cos(np.radians(b_deg)), np.sin(np.radians(b_deg))])
+
+    legs = [centre(0.40, -3.0), centre(0.60, 9.0)]
+    np.testing.assert_allclose(pattern_position(scan, two, DEFAULT), np.mean(legs, 0), atol=1e-9)
+    ranges[at[6] : at[12] + 1] = np.nan
+    ranges[at[-84] : at[-78] + 1] = 0.45  # a "far leg" 80 deg away: no person's
+    scan = Scan(np.radians(deg), ranges)
+    stray = LegPattern("FWS", (), [segs[0], (at[-84], at[-78])], np.flatnonzero(scan.valid))
+    np.testing.assert_allclose(pattern_position(scan, stray, DEFAULT), legs[0], atol=1e-9)
