@@ -492,6 +492,9 @@ class FollowConfig:
     min_gap : float
         Closest (m) the robot may drive to where the person is when a
         move starts (robot radius 0.12 m + a leg and a hip: 0.3 m).
+    stance_clusters : bool
+        Let a static cluster next to a moving one (a stance leg) be a
+        cluster fix too, not only moving clusters.
     cluster_margin : float
         Handicap (m) of a cluster fix against a leg pattern when the loop
         picks the fix nearest to the track (:func:`hll.loop.track_scans`).
@@ -517,6 +520,7 @@ class FollowConfig:
     move_s: float = 3.0
     gate: Tuple[float, float] = (0.3, 1.0)
     cluster_margin: float = 0.1
+    stance_clusters: bool = True
     min_gap: float = 0.3
     search_range: float = 1.2
     far_range: float = 0.65

@@ -150,21 +150,27 @@ def pattern_position(scan: Scan, pattern, config: Config) -> np.ndarray:
     return np.mean(centres, axis=0)
 
 
+def _stance(ex, k: int) -> bool:
+    return bool(ex.stance.size > k and ex.stance[k])
+
+
 def cluster_fix(ex, near, gate: float, config: Config) -> Optional[tuple]:
     """``(position, indices)``: the person (robot frame) from clusters near the track, or None.
 
     The fallback when EFBLR recognises no leg pattern in a scan (one leg
     hidden behind the other, a pose between patterns, legs merged into one
     cluster at close range, the stance leg removed by SCE) but the person
-    is tracked: the DBSCAN clusters no wider than a pair of legs seen
-    through the cone (``2 * wid[1]`` plus the cone's smear at their range,
-    so a long wall is never taken), placed like :func:`leg_position` places
-    a pattern, within ``gate`` of ``near``.  The nearest to ``near``, with
-    any other such cluster within ``2 * wid[1]`` of it (the other leg), is
-    the fix.  Static clusters count too: a stance leg or a person standing
-    still is static between two sweeps (taking only C_mov followed the
-    person for 24 cycles on average in the simulator, against 49 with
-    every cluster; the track's gate is what keeps the furniture out).
+    is tracked: the DBSCAN clusters that SCE kept as moving (C_mov), or,
+    with ``follow.stance_clusters``, that are static but next to a moving
+    one (a stance leg: :func:`hll.clustering.stance_candidates`), no wider
+    than a pair of legs seen through the cone (``2 * wid[1]`` plus the
+    cone's smear at their range, so a long wall is never taken), placed
+    like :func:`leg_position` places a pattern, within ``gate`` of
+    ``near``.  The nearest to ``near``, with any other such cluster within
+    ``2 * wid[1]`` of it (the other leg), is the fix.  Any static cluster
+    would keep a person standing still in view, but in the simulator it
+    let chairs and boxes capture the track (in the room, 322 of 450 fixes
+    were static furniture).
     """
     if near is None or ex.clusters.n_clusters == 0:
         return None
@@ -173,6 +179,8 @@ def cluster_fix(ex, near, gate: float, config: Config) -> Optional[tuple]:
     wid_max, tan_cone = config.legs.wid[1], np.tan(config.legs.beam_half_angle)
     cand = []
     for k in range(ex.clusters.n_clusters):
+        if not (ex.moving[k] or (config.follow.stance_clusters and _stance(ex, k))):
+            continue
         idx = np.flatnonzero(lab == k)
         r, b = scan.ranges[idx], scan.bearings[idx]
         xy = np.column_stack((r * np.cos(b), r * np.sin(b)))
@@ -544,14 +552,20 @@ def _cycle_line(r: CycleRecord, total: Optional[int]) -> str:
     )
 
 
+TRACK_OK_M = 0.3
+"""A track within this distance (m) of the true person is on them (:func:`summarize`)."""
+
+
 def summarize(result: RunResult) -> Dict[str, Any]:
     """Table III-style figures of a run.
 
     ``robot_path_*``: each robot position against the nearest point of the
     person's true path (the paper's "points of the ground truth path and the
     path of the robot"); ``track_*``: the tracked person position against
-    the true one at the same time (localization accuracy).  Both need the
-    simulator's truth; times are the platform's.
+    the true one at the same time (localization accuracy);
+    ``track_ok_fraction``: the share of cycles whose track is within
+    :data:`TRACK_OK_M` of the person, ``track_end_ok``: whether the last one
+    is.  They need the simulator's truth; times are the platform's.
     """
     cyc = result.cycles
     out: Dict[str, Any] = {"cycles": len(cyc), "reason": result.reason}
@@ -581,6 +595,9 @@ def summarize(result: RunResult) -> Dict[str, Any]:
         out["track_mae_x_m"] = float(np.mean(np.abs(e[:, 0])))
         out["track_mae_y_m"] = float(np.mean(np.abs(e[:, 1])))
         out["track_rmse_m"] = float(np.sqrt(np.mean(np.sum(e**2, axis=1))))
+        d = np.hypot(e[:, 0], e[:, 1])
+        out["track_ok_fraction"] = float(np.mean(d < TRACK_OK_M))
+        out["track_end_ok"] = bool(d[-1] < TRACK_OK_M)
     return out
 
 

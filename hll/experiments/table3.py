@@ -66,6 +66,7 @@ def run_scenario(
     duration: Optional[float] = None,
     seed: int = 0,
     config: Optional[Config] = None,
+    plot: bool = True,
 ) -> Dict[str, Any]:
     """Follow the person in ``env`` with the full loop; write the map; return the summary.
 
@@ -84,6 +85,8 @@ def run_scenario(
     seed : int
         Base seed (simulator and optimizer seeds derive from it).
     config : Config, optional
+    plot : bool
+        Write the map ``fig9_<env>.png`` (else ``png`` is None).
 
     Returns
     -------
@@ -120,13 +123,14 @@ def run_scenario(
     wall = time.perf_counter() - t0
     summary = summarize(result)
     png = os.path.join(out, f"fig9_{env}.png")
-    plot_run(
-        result,
-        png,
-        platform=platform,
-        title=f"{name} ({env}), {method}: {summary.get('cycles', 0)} cycles, "
-        f"{summary.get('path_length_m', 0.0):.1f} m ({result.reason})",
-    )
+    if plot:
+        plot_run(
+            result,
+            png,
+            platform=platform,
+            title=f"{name} ({env}), {method}: {summary.get('cycles', 0)} cycles, "
+            f"{summary.get('path_length_m', 0.0):.1f} m ({result.reason})",
+        )
     statuses: Dict[str, int] = {}
     for c in result.cycles:
         statuses[c.status] = statuses.get(c.status, 0) + 1
@@ -136,7 +140,7 @@ def run_scenario(
         method=method,
         seed=s,
         duration_s=duration,
-        png=os.path.basename(png),
+        png=os.path.basename(png) if plot else None,
         wall_s=wall,
         statuses=statuses,
     )
@@ -152,7 +156,13 @@ def _f(v: Any, digits: int = 4) -> str:
 def markdown(
     summaries: Sequence[Dict[str, Any]], command: str = "", step_deg: Optional[float] = None
 ) -> str:
-    """Table III in the paper's layout, each cell "ours (paper)", plus run details."""
+    """Table III in the paper's layout, each cell "ours (paper)", plus run details.
+
+    The tables show each map's first repetition (``rep`` 0, the one with a
+    map); with more, a robustness table sums up all of them.
+    """
+    every = list(summaries)
+    summaries = [s for s in every if s.get("rep", 0) == 0]
     lines = [
         "# Table III and Fig. 9 reproduction (simulator)",
         "",
@@ -193,7 +203,42 @@ def markdown(
             f"{_f(s.get('track_rmse_m'))} | {s.get('wall_s', 0.0):.1f} | "
             f"![{s['env']}]({s['png']}) |"
         )
+    if len(every) > len(summaries):
+        lines += _robustness(every)
     return "\n".join(lines) + "\n"
+
+
+def _robustness(summaries: Sequence[Dict[str, Any]]) -> List[str]:
+    """Per map over all repetitions: how often the loop kept the person to the end."""
+    import numpy as np
+
+    lines = [
+        "",
+        "Robustness over seeds (every repetition).  *Ran*: the loop ran for the paper's "
+        "whole time without losing the legs for `lost_cycles` cycles; *kept*: it also ended "
+        "still tracking the person (track within 0.3 m of them) — a loop can run to the end "
+        "tracking a chair.  *On person*: cycles whose track is within 0.3 m of the person.",
+        "",
+        "| scenario | runs | ran | kept | on person (median) | median cycles "
+        "| median path (m) | median RMSE (m) | median track RMSE (m) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name in dict.fromkeys(s["map"] for s in summaries):
+        runs = [s for s in summaries if s["map"] == name]
+        ran = sum(s.get("reason") == "duration" for s in runs)
+        kept = sum(s.get("reason") == "duration" and s.get("track_end_ok") for s in runs)
+
+        def med(key, runs=runs):
+            v = [s[key] for s in runs if s.get(key) is not None]
+            return float(np.median(v)) if v else math.nan
+
+        lines.append(
+            f"| {name} ({runs[0]['env']}) | {len(runs)} | {ran}/{len(runs)} | "
+            f"{kept}/{len(runs)} | {100 * med('track_ok_fraction'):.0f} % | "
+            f"{med('cycles'):.0f} | {_f(med('path_length_m'), 2)} | "
+            f"{_f(med('robot_path_rmse_m'))} | {_f(med('track_rmse_m'))} |"
+        )
+    return lines
 
 
 def run_table3(
@@ -207,11 +252,14 @@ def run_table3(
     jobs: int = 1,
     command: str = "",
     config: Optional[Config] = None,
+    reps: int = 1,
 ) -> List[Dict[str, Any]]:
     """Run the scenarios (in parallel with ``jobs`` > 1) and write the outputs.
 
     Writes ``table3.json`` (the summaries), ``table3.md`` and
-    ``fig9_<env>.png`` into ``out``.
+    ``fig9_<env>.png`` into ``out``.  ``reps`` > 1 runs each map again with
+    base seeds ``seed + 1``, ``seed + 2``, ... (no maps), summed up in
+    ``table3.md``'s robustness table; summaries carry their ``rep``.
 
     Returns
     -------
@@ -221,15 +269,24 @@ def run_table3(
     cfg = config or DEFAULT
     envs = list(envs or cfg.experiment.envs)
     os.makedirs(out, exist_ok=True)
-    kw = dict(method=method, cycles=cycles, duration=duration, seed=seed, config=cfg)
-    if jobs > 1 and len(envs) > 1:
+    if reps < 1:
+        raise ValueError(f"reps must be >= 1, got {reps}")
+    kw = dict(method=method, cycles=cycles, duration=duration, config=cfg)
+    runs = [(env, r) for r in range(reps) for env in envs]
+
+    def one(env, r):
+        out_r = run_scenario(env, out, seed=seed + r, plot=r == 0, **kw)
+        out_r["rep"] = r
+        return out_r
+
+    if jobs > 1 and len(runs) > 1:
         import joblib
 
-        summaries = joblib.Parallel(n_jobs=min(jobs, len(envs)))(
-            joblib.delayed(run_scenario)(env, out, **kw) for env in envs
+        summaries = joblib.Parallel(n_jobs=min(jobs, len(runs)))(
+            joblib.delayed(one)(env, r) for env, r in runs
         )
     else:
-        summaries = [run_scenario(env, out, **kw) for env in envs]
+        summaries = [one(env, r) for env, r in runs]
     with open(os.path.join(out, JSON_NAME), "w", encoding="utf-8") as fh:
         json.dump(summaries, fh, indent=1)
     with open(os.path.join(out, MD_NAME), "w", encoding="utf-8") as fh:
@@ -281,14 +338,21 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--seed", type=int, default=ex.seed, help="base seed (default %(default)s)")
     ap.add_argument("--jobs", type=int, default=1, help="scenarios in parallel (default 1)")
     ap.add_argument(
+        "--reps",
+        type=int,
+        default=1,
+        help="runs per map with seeds SEED, SEED+1, ... (default %(default)s; "
+        "more adds a robustness table)",
+    )
+    ap.add_argument(
         "--step-deg",
         type=float,
         default=None,
         help=f"servo step of the simulated sweep (default {DEFAULT.sim.servo.step_deg:g})",
     )
     a = ap.parse_args(argv)
-    if a.cycles < 1:
-        print("hll experiment table3: --cycles must be >= 1", file=sys.stderr)
+    if a.cycles < 1 or a.reps < 1:
+        print("hll experiment table3: --cycles and --reps must be >= 1", file=sys.stderr)
         return 2
     cfg = replace(DEFAULT, experiment=replace(ex, seed=a.seed))
     if a.step_deg is not None:
@@ -308,14 +372,16 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             jobs=a.jobs,
             command="hll experiment table3 " + " ".join(argv),
             config=cfg,
+            reps=a.reps,
         )
     except ValueError as exc:
         print(f"hll experiment table3: {exc}", file=sys.stderr)
         return 2
     for s in summaries:
         print(
-            f"{s['map']} ({s['env']}): {s.get('cycles', 0)} cycles, {s.get('reason')}, "
-            f"path {s.get('path_length_m', 0.0):.2f} m, RMSE {_f(s.get('robot_path_rmse_m'))} m"
+            f"{s['map']} ({s['env']}) rep {s['rep']}: {s.get('cycles', 0)} cycles, "
+            f"{s.get('reason')}, path {s.get('path_length_m', 0.0):.2f} m, "
+            f"RMSE {_f(s.get('robot_path_rmse_m'))} m"
         )
     print(f"hll experiment table3: report {os.path.join(a.out, MD_NAME)}")
     return 0
