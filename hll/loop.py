@@ -281,6 +281,46 @@ def z_velocity(loc, er, ec, pose, config: Config) -> Optional[np.ndarray]:
     return to_world((0.0, 0.0, pose[2]), vel)
 
 
+def chaos_numbers(config: Config) -> int:
+    """Y1 numbers one 1000-FE CEDNLGSA match draws: P x S x 3 per generation."""
+    c = config.optimize.dnlgsa  # CEDNLGSA runs DNLGSA's settings on the chaotic streams
+    return c.pop_size * (c.pop_size // c.n_groups) * 3 * (config.match.max_fev // c.pop_size)
+
+
+@contextmanager
+def prefilled(rng: Any, config: Config, method: str) -> Iterator[None]:
+    """Compute the next match's chaotic numbers in a thread while the body runs.
+
+    CEDNLGSA's cost is the FOChS generator (about 30 000 Grünwald-Letnikov
+    steps per match, 20-30 ms here); the sweeps take seconds of waiting for
+    the servo and the echoes, so :meth:`hll.chaos.FOChSRandom.prefill` runs
+    meanwhile and the match draws ready numbers.  The numbers are the same
+    bit for bit.  The thread is joined on the way out, whatever happens; an
+    error in it is raised after the body.
+    """
+    if method != "cednlgsa" or not hasattr(rng, "prefill"):
+        yield
+        return
+    import threading
+
+    failure: List[BaseException] = []
+
+    def work() -> None:
+        try:
+            rng.prefill(chaos_numbers(config), stream=0)
+        except BaseException as exc:  # noqa: BLE001 - handed to the main thread
+            failure.append(exc)
+
+    th = threading.Thread(target=work, name="hll-chaos-prefill", daemon=True)
+    th.start()
+    try:
+        yield
+    finally:
+        th.join()
+    if failure:
+        raise failure[0]
+
+
 @contextmanager
 def motors_safe(platform: Platform) -> Iterator[None]:
     """Stop the motors on every way out; SIGTERM raises :class:`Terminated` inside.
@@ -420,7 +460,8 @@ def run_loop(
                     result.reason = "cycles"
                     break
                 ta = time.perf_counter()
-                ref, cur = platform.scan(), platform.scan()
+                with prefilled(rng, cfg, method):  # chaos numbers made while the servo sweeps
+                    ref, cur = platform.scan(), platform.scan()
                 t_acq = time.perf_counter() - ta
                 t_now = cur.timestamp
                 t_start = ref.timestamp if t_start is None else t_start

@@ -1,11 +1,21 @@
 """How the loop turns extracted scans into dated fixes of the person (hll.loop)."""
 
+import threading
+
 import numpy as np
 import pytest
 
 from hll.config import DEFAULT
 from hll.follow import PersonTracker, to_robot
-from hll.loop import cluster_fix, fix_sigma, pattern_position, search_aim, track_scans
+from hll.loop import (
+    chaos_numbers,
+    cluster_fix,
+    fix_sigma,
+    pattern_position,
+    prefilled,
+    search_aim,
+    track_scans,
+)
 from hll.pipeline import extract_legs
 from hll.sim import Simulator
 
@@ -113,3 +123,41 @@ def test_pattern_position_averages_the_legs_and_drops_a_stray_far_leg():
     scan = Scan(np.radians(deg), ranges)
     stray = LegPattern("FWS", (), [segs[0], (at[-84], at[-78])], np.flatnonzero(scan.valid))
     np.testing.assert_allclose(pattern_position(scan, stray, DEFAULT), legs[0], atol=1e-9)
+
+
+class _Recorder:
+    def __init__(self, fail=False):
+        self.calls, self.fail = [], fail
+
+    def prefill(self, n, stream=None):
+        self.calls.append((n, stream, threading.current_thread().name))
+        if self.fail:
+            raise RuntimeError("FOVIS diverged")
+
+
+def test_prefilled_makes_the_chaos_numbers_in_a_thread_and_joins_it():
+    rng = _Recorder()
+    with prefilled(rng, DEFAULT, "cednlgsa"):
+        pass
+    assert rng.calls == [(chaos_numbers(DEFAULT), 0, "hll-chaos-prefill")]
+    assert chaos_numbers(DEFAULT) == 50 * 10 * 3 * 20  # P x S x D per generation, 20 of them
+    assert not [t for t in threading.enumerate() if t.name == "hll-chaos-prefill"]
+    with prefilled(rng, DEFAULT, "newton"):  # other methods: nothing to make
+        pass
+    assert len(rng.calls) == 1
+    with pytest.raises(KeyboardInterrupt):  # the body's exception wins, the thread is joined
+        with prefilled(_Recorder(), DEFAULT, "cednlgsa"):
+            raise KeyboardInterrupt
+    assert not [t for t in threading.enumerate() if t.name == "hll-chaos-prefill"]
+    with pytest.raises(RuntimeError, match="FOVIS diverged"):  # the thread's error surfaces
+        with prefilled(_Recorder(fail=True), DEFAULT, "cednlgsa"):
+            pass
+
+
+def test_prefilled_numbers_are_the_ones_drawing_would_make():
+    from hll.chaos import FOChSRandom
+
+    a, b = FOChSRandom(seed=4), FOChSRandom(seed=4)
+    with prefilled(a, DEFAULT, "cednlgsa"):
+        pass
+    np.testing.assert_array_equal(a.random(40000, stream=0), b.random(40000, stream=0))

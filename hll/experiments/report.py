@@ -27,6 +27,10 @@ from typing import Dict, List, Optional, Sequence
 
 from hll.config import DEFAULT
 
+#: Runs per map of the full Table III (seeds SEED .. SEED + 9): one run per
+#: map says little about a follower.
+TABLE3_REPS = 10
+
 QUICK = {"table1_seeds": 20, "reps": 2, "pairs": 2, "cycles": 6}
 """Reduced sizes of ``--quick``: Table I seeds, Table II reps and triples, Table III cycles."""
 
@@ -133,6 +137,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         args3 = ["--out", t3, "--cycles", str(cycles), "--seed", str(a.seed), "--jobs", str(a.jobs)]
         if quick:
             args3 += ["--duration", str(cycles * 10.0)]
+        else:
+            args3 += ["--reps", str(TABLE3_REPS)]
         t0 = time.perf_counter()
         rc = table3.main(args3)
         times["table3"] = time.perf_counter() - t0
