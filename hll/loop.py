@@ -407,6 +407,7 @@ def run_loop(
     record: Optional[str] = None,
     log: Callable[[str], None] = print,
     velocity_source: str = "positions",
+    status: Callable[[str], None] = lambda text: None,
 ) -> RunResult:
     """Follow the person until ``cycles`` or ``duration`` (platform time) run out.
 
@@ -426,6 +427,9 @@ def run_loop(
         Directory to record into (see :class:`Recorder`).
     log : callable
         Receives one line per cycle.
+    status : callable
+        Receives what the loop is doing now ("cycle 3: sweep 2/2", ...), for
+        a live display (:class:`hll.run.StatusLine`).
     velocity_source : str
         ``"positions"`` (default): the tracker sees only the dated leg
         positions (:func:`leg_fixes`), two per cycle, and its velocity comes
@@ -461,7 +465,11 @@ def run_loop(
                     break
                 ta = time.perf_counter()
                 with prefilled(rng, cfg, method):  # chaos numbers made while the servo sweeps
-                    ref, cur = platform.scan(), platform.scan()
+                    status(f"cycle {k + 1}: sweep 1/2")
+                    ref = platform.scan()
+                    status(f"cycle {k + 1}: sweep 2/2")
+                    cur = platform.scan()
+                status(f"cycle {k + 1}: legs and matching")
                 t_acq = time.perf_counter() - ta
                 t_now = cur.timestamp
                 t_start = ref.timestamp if t_start is None else t_start
@@ -535,6 +543,7 @@ def run_loop(
                 if duration is not None and t_now - t_start >= duration:
                     result.reason = "duration"
                     break
+                status(f"cycle {k + 1}: driving v={v:+.2f} m/s w={w:+.2f} rad/s")
                 platform.drive(v, w, cfg.follow.move_s)
                 if truth is not None:
                     after = platform.person_truth()

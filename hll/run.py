@@ -12,6 +12,7 @@ import argparse
 import json
 import os
 import sys
+import time
 from typing import List, Optional
 
 import numpy as np
@@ -106,6 +107,40 @@ def replay(directory: str, log=print) -> int:
     return 0 if worst < 1e-9 else 1
 
 
+class StatusLine:
+    """A one-line live display of what the loop is doing, on a terminal only.
+
+    :meth:`show` overwrites the line; :meth:`log` prints a permanent line
+    above it.  On a stream that is not a terminal (a log file, a pipe),
+    :meth:`show` writes nothing, so logs hold only the cycle lines.
+    """
+
+    def __init__(self, stream=None, clock=time.monotonic) -> None:
+        self.stream = sys.stdout if stream is None else stream
+        self.live = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._clock, self._t0, self._shown = clock, clock(), False
+
+    def show(self, text: str) -> None:
+        """Replace the live line with ``text`` (and the elapsed time)."""
+        if self.live:
+            elapsed = self._clock() - self._t0
+            self.stream.write(f"\r\x1b[K{elapsed:7.1f} s  {text}")
+            self.stream.flush()
+            self._shown = True
+
+    def clear(self) -> None:
+        """Remove the live line."""
+        if self._shown:
+            self.stream.write("\r\x1b[K")
+            self.stream.flush()
+            self._shown = False
+
+    def log(self, line: str) -> None:
+        """Print ``line`` for good, above the live line."""
+        self.clear()
+        print(line, file=self.stream, flush=True)
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     """Entry point of ``python -m hll.run``."""
     args = build_parser().parse_args(argv)
@@ -143,14 +178,20 @@ def main(argv: Optional[List[str]] = None) -> int:
             f"hll.run: simulator ({why}) — environment {sim.world.name}, seed {args.seed}, "
             f"method {args.method}"
         )
-    result = run_loop(
-        platform,
-        cycles=args.cycles,
-        duration=args.duration,
-        method=args.method,
-        seed=args.seed,
-        record=args.record,
-    )
+    line = StatusLine()
+    try:
+        result = run_loop(
+            platform,
+            cycles=args.cycles,
+            duration=args.duration,
+            method=args.method,
+            seed=args.seed,
+            record=args.record,
+            log=line.log,
+            status=line.show,
+        )
+    finally:
+        line.clear()
     summary = summarize(result)
     print_summary(summary)
     if args.json:

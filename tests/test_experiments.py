@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import math
 import os
 import sys
@@ -199,3 +200,23 @@ def test_dask_backend_gives_the_same_numbers(tmp_path, reference):
     ) as cluster:
         camp = campaign(tmp_path, scheduler=cluster.scheduler_address)
     assert numbers(camp.rows) == numbers(ref.rows)
+
+
+def test_table3_repetitions_add_a_robustness_table(tmp_path):
+    out = table3.run_table3(
+        str(tmp_path), envs=[ENV], cycles=5, duration=10.0, seed=0, config=CFG, reps=2
+    )
+    assert [s["rep"] for s in out] == [0, 1] and out[0]["seed"] != out[1]["seed"]
+    assert out[0]["png"] and out[1]["png"] is None  # a map for the first only
+    for s in out:
+        assert 0.0 <= s["track_ok_fraction"] <= 1.0 and isinstance(s["track_end_ok"], bool)
+    md = (tmp_path / "table3.md").read_text()
+    robustness = md[md.index("Robustness over seeds") :].splitlines()
+    row = next(line for line in robustness if line.startswith("| Map1"))
+    ran = sum(s["reason"] == "duration" for s in out)
+    assert ran >= 1  # 10 s of following: two cycles, then "duration"
+    kept = sum(s["reason"] == "duration" and s["track_end_ok"] for s in out)
+    assert row.startswith(f"| Map1 (corridor) | 2 | {ran}/2 | {kept}/2 |")
+    assert json.loads((tmp_path / "table3.json").read_text())[1]["rep"] == 1
+    with pytest.raises(ValueError, match="reps"):
+        table3.run_table3(str(tmp_path), envs=[ENV], cycles=1, config=CFG, reps=0)

@@ -7,6 +7,7 @@ actual bearing, over a leg pair walking away from the robot.
 
 from __future__ import annotations
 
+import io
 import os
 import signal
 
@@ -229,3 +230,32 @@ def test_run_rejects_a_bad_servo_step(capsys):
 
     assert main(["--sim", "--step-deg", "0", "--cycles", "1"]) == 2
     assert "--step-deg must be > 0" in capsys.readouterr().err
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_status_line_is_live_on_a_terminal_only():
+    from hll.run import StatusLine
+
+    tty, pipe = _Terminal(), io.StringIO()
+    for stream in (tty, pipe):
+        line = StatusLine(stream, clock=iter([0.0, 1.5, 2.0]).__next__)
+        line.show("cycle 1: sweep 1/2")
+        line.log("[1/2] ...")
+        line.clear()
+    assert tty.getvalue() == "\r\x1b[K    1.5 s  cycle 1: sweep 1/2\r\x1b[K[1/2] ...\n"
+    assert pipe.getvalue() == "[1/2] ...\n"  # a log file holds the cycle lines only
+
+
+def test_loop_reports_what_it_is_doing():
+    from hll.platform import SimPlatform
+    from hll.sim import Simulator
+
+    seen = []
+    platform = SimPlatform(Simulator("corridor", seed=0))
+    run_loop(platform, cycles=2, method="newton", log=lambda s: None, status=seen.append)
+    assert seen[:3] == ["cycle 1: sweep 1/2", "cycle 1: sweep 2/2", "cycle 1: legs and matching"]
+    assert seen[3].startswith("cycle 1: driving v=") and seen[4] == "cycle 2: sweep 1/2"
