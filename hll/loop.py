@@ -52,6 +52,7 @@ class CycleRecord:
     t_extract: float
     t_match: float
     t_acquire: float
+    t_sweeps: float
 
     def to_json(self) -> Dict[str, Any]:
         return self.__dict__.copy()
@@ -528,6 +529,7 @@ def run_loop(
                     t_extract=t_ex,
                     t_match=t_m,
                     t_acquire=t_acq,
+                    t_sweeps=sweeps_duration(ref, cur, t_acq),
                 )
                 result.cycles.append(r)
                 if rec is not None:
@@ -580,6 +582,18 @@ def search_aim(target, search_range: float) -> np.ndarray:
     return t * (search_range / rho)
 
 
+def sweeps_duration(ref: Scan, cur: Scan, wall: float) -> float:
+    """How long (s) the two sweeps took on the platform's clock.
+
+    From their readings' times where known (in the simulator that is the
+    simulated servo and ping timing, not the instant it took to compute
+    them), else the measured ``wall`` time.
+    """
+    if ref.times is None or cur.times is None or len(ref) == 0 or len(cur) == 0:
+        return wall
+    return float(np.ptp(ref.times) + np.ptp(cur.times))
+
+
 def sweep_period(ref: Scan, cur: Scan) -> float:
     """Time (s) from one sweep of a pair to the next (fly-back included)."""
     return max(0.0, cur.timestamp - ref.timestamp)
@@ -625,7 +639,7 @@ def summarize(result: RunResult) -> Dict[str, Any]:
     out["path_length_m"] = float(np.sum(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1)))
     out["time_s"] = float(cyc[-1].time - cyc[0].time)
     out["ok_cycles"] = sum(c.status == "ok" for c in cyc)
-    for key in ("t_extract", "t_match", "t_acquire"):
+    for key in ("t_extract", "t_match", "t_acquire", "t_sweeps"):
         v = np.array([getattr(c, key) for c in cyc])
         out[f"{key}_ms_mean"] = float(v.mean() * 1e3)
         out[f"{key}_ms_max"] = float(v.max() * 1e3)
