@@ -259,3 +259,19 @@ def test_loop_reports_what_it_is_doing():
     run_loop(platform, cycles=2, method="newton", log=lambda s: None, status=seen.append)
     assert seen[:3] == ["cycle 1: sweep 1/2", "cycle 1: sweep 2/2", "cycle 1: legs and matching"]
     assert seen[3].startswith("cycle 1: driving v=") and seen[4] == "cycle 2: sweep 1/2"
+
+
+def test_velocity_from_z_is_an_option_and_a_bad_source_is_refused():
+    from hll.platform import SimPlatform
+    from hll.sim import Simulator
+
+    with pytest.raises(ValueError, match="velocity_source"):
+        run_loop(SimPlatform(Simulator("corridor", seed=0)), cycles=1, velocity_source="legs")
+    res = run_loop(
+        SimPlatform(Simulator("corridor", seed=0)),
+        cycles=2,
+        method="newton",
+        log=lambda s: None,
+        velocity_source="z",
+    )
+    assert len(res.cycles) == 2 and res.cycles[-1].track is not None
