@@ -110,13 +110,15 @@ def test_no_object_pulse_is_rejected(no_stray_threads):
 
 def test_out_of_range_rejected_and_configurable(no_stray_threads):
     script = list(distances([0.01, 0.20, 0.85, 2.0]))
-    d, s = open_pair(list(script))
+    # a generous timeout: this is about the range limits, not the watchdog
+    # (tested on its own), and a loaded machine delays the fake daemon
+    d, s = open_pair(list(script), timeout_s=0.2)
     with d, s:
         got = [s.read() for _ in range(4)]
     assert math.isnan(got[0])  # below 2 cm
     assert got[1] == pytest.approx(0.20, abs=2e-4)  # ticks are whole µs: 0.17 mm
     assert math.isnan(got[2]) and math.isnan(got[3])  # beyond the paper's 80 cm
-    d, s = open_pair(list(script), min_range_m=0.005, max_range_m=4.0)
+    d, s = open_pair(list(script), min_range_m=0.005, max_range_m=4.0, timeout_s=0.2)
     with d, s:
         got = [s.read() for _ in range(4)]
     assert got == pytest.approx([0.01, 0.20, 0.85, 2.0], abs=2e-4)
