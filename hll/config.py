@@ -131,6 +131,18 @@ class MatchConfig:
         points on the reference's field plus the reference's RANSAC/GD
         inliers on a field built from the current points (both scans'
         structure).  Newton ignores it.  Measured as above.
+    centres : str
+        Use the two leg centres (``hll.pipeline.leg_centres``, occlusion
+        aware) when both scans give exactly two.  ``"off"``: the paper's
+        sNDT matching alone.  ``"closed"``: z from the 2-point rigid
+        registration of the centres (``hll.match.register_centres``; of the
+        two leg correspondences the one with |phi| <= 90°).  ``"seed"``: that z is the initial guess
+        (and the box centre) of the method unless ``x0`` is given.
+        ``"best"``: the method as usual, then the centres' z instead when
+        its SF is lower.  Measured as above.
+    occlusion_margin : float
+        A leg arc's end is hidden when the reading just beyond it is nearer
+        than the arc by more than this (m): the nearer leg masks it there.
     """
 
     max_fev: int = 1000
@@ -138,6 +150,8 @@ class MatchConfig:
     search_half_width: Tuple[float, float, float] = (0.25, 0.25, 0.7853981633974483)
     point_placement: str = "axis"
     symmetric: bool = False
+    centres: str = "off"
+    occlusion_margin: float = 0.02
 
 
 @dataclass(frozen=True)

@@ -145,6 +145,43 @@ def _symmetric(forward: SNDTObjective, back_grid: NDTGrid, ref_points: np.ndarra
     return fun, batch
 
 
+#: Values of ``MatchConfig.centres``.
+CENTRE_MODES = ("off", "closed", "seed", "best")
+
+
+def register_centres(ref_centres, cur_centres) -> np.ndarray:
+    """Closed-form z of two leg centres: n ≈ R(phi) m + (dx, dy) (Eq. 5's convention).
+
+    The least-squares rigid registration of two points: phi turns the
+    current pair's vector (m2 - m1) onto the reference's (n2 - n1), and the
+    translation maps the current midpoint onto the reference one.  Which
+    current leg is which reference leg is not known (either may lead); of
+    the two correspondences the one with |phi| <= 90° is kept (the other
+    is the same fit turned by 180°: legs do not turn round between sweeps).
+
+    Parameters
+    ----------
+    ref_centres, cur_centres : array_like, shape (2, 2)
+        Leg centres (robot frame, m) in the reference and current scan.
+
+    Returns
+    -------
+    (3,) ndarray
+        (dx, dy, phi); NaN if a pair's two centres coincide.
+    """
+    n = np.asarray(ref_centres, dtype=np.float64).reshape(2, 2)
+    m = np.asarray(cur_centres, dtype=np.float64).reshape(2, 2)
+    vn, vm = n[1] - n[0], m[1] - m[0]
+    if not (np.hypot(*vn) > 0 and np.hypot(*vm) > 0):
+        return np.full(3, np.nan)
+    phi = np.arctan2(vm[0] * vn[1] - vm[1] * vn[0], vm[0] * vn[0] + vm[1] * vn[1])
+    if abs(phi) > np.pi / 2:  # the swapped correspondence
+        phi = phi - np.copysign(np.pi, phi)
+    c, s = np.cos(phi), np.sin(phi)
+    t = n.mean(axis=0) - np.array([[c, -s], [s, c]]) @ m.mean(axis=0)
+    return np.array([t[0], t[1], phi])
+
+
 def match_points(
     ref_points,
     cur_points,
@@ -156,11 +193,17 @@ def match_points(
     seed: Optional[int] = None,
     config: Optional[Config] = None,
     rng: Any = None,
+    ref_centres=None,
+    cur_centres=None,
 ) -> Localization:
     """Estimate the roto-translation z that maps current leg points onto reference ones.
 
     The reference points build the sNDT grid (RANSAC/GD), the current points
     are filtered by RANSAC/GF, and ``method`` minimises SF(z) (Eq. 5).
+    With ``config.match.centres`` other than ``"off"`` and two leg centres
+    per scan, the closed-form :func:`register_centres` z is used as well:
+    as the answer (``"closed"``), as the initial guess (``"seed"``), or
+    kept instead of the method's answer when its SF is lower (``"best"``).
 
     Parameters
     ----------
@@ -186,6 +229,10 @@ def match_points(
         ``cednlgsa`` the chaotic system's transient every time.
     config : Config, optional
         Parameters (default :data:`hll.config.DEFAULT`).
+    ref_centres, cur_centres : array_like (2, 2), optional
+        Leg centres of each scan (``hll.pipeline.leg_centres``), used only
+        by ``config.match.centres``; anything but two per scan falls back
+        to the method alone.
 
     Returns
     -------
@@ -231,6 +278,28 @@ def match_points(
         out.message = f"{len(cur)} adopted current points, need {cfg.match.min_current}"
         return out
     objective = grid.objective(cur)
+    mode = cfg.match.centres
+    if mode not in CENTRE_MODES:
+        raise ValueError(f"unknown centres mode {mode!r}; one of {', '.join(CENTRE_MODES)}")
+    zc = None
+    if mode != "off" and ref_centres is not None and cur_centres is not None:
+        rc, cc = np.asarray(ref_centres, dtype=float), np.asarray(cur_centres, dtype=float)
+        if rc.shape == (2, 2) and cc.shape == (2, 2):
+            zc = register_centres(rc, cc)
+            zc = zc if np.all(np.isfinite(zc)) else None
+    if zc is not None and mode == "closed":
+        out.z, out.fun, out.nfev = zc, objective.fun(zc), 1
+        out.converged_fev, out.message = 1, "closed-form registration of the leg centres"
+        if out.fun == 0.0:
+            out.status = "no_overlap"
+            out.message += "; no current point falls in a reference cell there"
+            out.z = np.full(3, np.nan)
+            return out
+        out.cov = estimate_covariance(objective, zc, cfg.newton.min_curvature)
+        out.status = "ok"
+        return out
+    if zc is not None and mode == "seed" and x0 is None:
+        start = zc
     if method == "newton":
         newton_options = {k: v for k, v in asdict(cfg.newton).items() if k != "max_step"}
         res = minimize(
@@ -264,11 +333,18 @@ def match_points(
     if method != "newton" and cfg.match.symmetric:
         out.fun = objective.fun(res.x)  # SF of the current points alone, as documented
     out.converged_fev, out.message = res.converged_fev, res.message
+    success = res.success
+    if zc is not None and mode == "best":
+        fc = objective.fun(zc)
+        if fc < out.fun:
+            out.z, out.fun = zc, fc
+            out.message = "closed-form registration of the leg centres (lower SF)"
+            success = True
     if out.fun == 0.0:
         out.status = "no_overlap"
         out.z = np.full(3, np.nan)
         out.message = "no current point falls in a reference cell at the estimate"
         return out
-    out.cov = estimate_covariance(objective, res.x, cfg.newton.min_curvature)
-    out.status = "ok" if res.success else "not_converged"
+    out.cov = estimate_covariance(objective, out.z, cfg.newton.min_curvature)
+    out.status = "ok" if success else "not_converged"
     return out

@@ -123,6 +123,79 @@ def leg_points(scan: Scan, segments, config: Optional[Config] = None) -> np.ndar
     return np.concatenate(out) if out else np.empty((0, 2))
 
 
+def _end_hidden(scan: Scan, i: int, step: int, r_min: float, margin: float) -> bool:
+    """Whether the arc end at reading ``i`` is cut by something nearer beyond it.
+
+    Looks at the first valid reading past ``i`` (direction ``step``, within two
+    readings): nearer than ``r_min - margin`` (the nearer leg, or any closer
+    object, whose first return masks this one) or the end of the sweep
+    means the end is not where the cone leaves the leg.
+    """
+    for k in (1, 2):
+        j = i + step * k
+        if j < 0 or j >= len(scan.ranges):
+            return True  # the sweep ends there: the leg may go on
+        if scan.valid[j]:
+            return bool(scan.ranges[j] < r_min - margin)
+    return False  # dropouts beyond the end: the echo faded, the end is free
+
+
+def leg_centres(scan: Scan, segments, config: Optional[Config] = None) -> np.ndarray:
+    """Occlusion-aware centre (K, 2) of each leg segment (``MatchConfig.centres``).
+
+    A leg of radius rho (mean(``LegConfig.wid``) / 2) whose centre is at
+    range d and bearing beta is seen over bearings beta ± (h + alpha),
+    h = ``LegConfig.beam_half_angle`` and alpha = asin(rho / d), and every
+    reading reports its nearest surface, d - rho.  So per segment
+    d = min(range) + rho, and beta is the middle of the arc when both of
+    its ends are free; when one end is hidden (the next reading beyond it
+    is nearer by more than ``MatchConfig.occlusion_margin``: the nearer leg
+    masks this one there; or the sweep ends there) beta is taken from the
+    free end, end bearing ± (h + alpha), with half a bearing step for the
+    reading grid.  With both ends hidden the middle is kept.
+
+    Parameters
+    ----------
+    scan : Scan
+        The raw scan (its ranges beyond the segments decide which end is hidden).
+    segments : sequence of (int, int)
+        Reading index ranges (inclusive), one per leg.
+    config : Config, optional
+
+    Returns
+    -------
+    (K, 2) ndarray
+        Robot frame, metres; one row per segment with a valid reading.
+    """
+    cfg = config or DEFAULT
+    rho = 0.25 * (cfg.legs.wid[0] + cfg.legs.wid[1])
+    h = cfg.legs.beam_half_angle
+    margin = cfg.match.occlusion_margin
+    out = []
+    for a, z in segments:
+        idx = np.arange(a, z + 1)
+        idx = idx[scan.valid[idx]]
+        if not idx.size:
+            continue
+        r = scan.ranges[idx]
+        r_min = float(r.min())
+        d = r_min + rho
+        alpha = math.asin(min(rho / d, 1.0))
+        i0, i1 = int(idx[0]), int(idx[-1])
+        step = float(np.median(np.diff(scan.bearings))) if len(scan.bearings) > 1 else 0.0
+        lo_hidden = _end_hidden(scan, i0, -1, r_min, margin)
+        hi_hidden = _end_hidden(scan, i1, +1, r_min, margin)
+        b_lo, b_hi = float(scan.bearings[i0]), float(scan.bearings[i1])
+        if lo_hidden and not hi_hidden:
+            beta = b_hi + 0.5 * step - (h + alpha)
+        elif hi_hidden and not lo_hidden:
+            beta = b_lo - 0.5 * step + (h + alpha)
+        else:
+            beta = 0.5 * (b_lo + b_hi)
+        out.append((d * math.cos(beta), d * math.sin(beta)))
+    return np.array(out, dtype=np.float64).reshape(-1, 2)
+
+
 def _finish(
     scan: Scan, cl: Clusters, moving: np.ndarray, config: Config, near, gate: float = 0.5
 ) -> LegExtraction:

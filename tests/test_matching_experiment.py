@@ -130,3 +130,22 @@ def test_pipeline_uses_the_configured_placement(pairs):
     b, _ = extract_legs(p.ref, p.cur, config=cfg)
     assert np.allclose(b.points, leg_points(p.ref, a.target.segments, cfg))
     assert len(a.points) == len(b.points) and not np.allclose(a.points, b.points)
+
+
+def test_oracle_leg_segments_span_each_leg_once():
+    labels = [None, "leg1", "leg1", "leg0", "leg0", "leg1", None, "static"]
+    scan = Scan(np.linspace(-1, 1, 8), np.full(8, 0.5), truth={"labels": labels})
+    assert matching.oracle_leg_segments(scan) == [(1, 5), (3, 4)]
+    scan.truth["labels"] = [None] * 8
+    assert matching.oracle_leg_segments(scan) == []
+
+
+def test_centres_variant_takes_the_closed_form_on_oracle_legs(pairs):
+    cfg = matching.VARIANTS["centres"][1](FAST)
+    assert cfg.match.centres == "closed" and DEFAULT.match.centres == "off"
+    base = matching.evaluate(pairs, ["newton"], FAST, seed=0, extractions=["oracle"])
+    res = matching.evaluate(pairs, ["newton"], cfg, seed=0, extractions=["oracle"])
+    e, e0 = res[("oracle", "newton")], base[("oracle", "newton")]
+    assert e.shape == (4, 3) and np.all(np.isfinite(e))
+    assert not np.allclose(e, e0)  # the centres, not sNDT, gave these
+    assert np.median(e[:, 2]) < 0.075  # the closed form finds the rotation on these pairs

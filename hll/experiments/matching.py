@@ -49,7 +49,7 @@ import numpy as np
 
 from hll.config import DEFAULT, Config
 from hll.match import match_points
-from hll.pipeline import extract_legs, leg_points
+from hll.pipeline import extract_legs, leg_centres, leg_points
 from hll.scan import Scan
 
 ENVS = ("corridor", "room", "concrete_wood", "stone_glass")
@@ -167,6 +167,22 @@ def oracle_segments(scan: Scan) -> List[Tuple[int, int]]:
     return segs
 
 
+def oracle_leg_segments(scan: Scan) -> List[Tuple[int, int]]:
+    """One span (first, last index) per target leg label: the legs' segments for centres.
+
+    Unlike :func:`oracle_segments` a leg whose run is broken (by the other
+    leg's nearer readings, say) is one span; spans of legs not seen are left
+    out.
+    """
+    lab = scan.truth["labels"]
+    segs = []
+    for leg in ("leg0", "leg1"):
+        idx = [i for i, x in enumerate(lab) if x == leg]
+        if idx:
+            segs.append((min(idx), max(idx)))
+    return sorted(segs)
+
+
 def _error(z_est: np.ndarray, z_true: np.ndarray) -> np.ndarray:
     if not np.all(np.isfinite(z_est)):
         return np.full(3, np.inf)
@@ -184,18 +200,25 @@ def evaluate(
 ) -> Dict[Tuple[str, str], np.ndarray]:
     """Errors (n, 3) per (extraction, method); rows of inf where legs were missing."""
     out: Dict[Tuple[str, str], np.ndarray] = {}
-    pts: Dict[str, List[Optional[Tuple[np.ndarray, np.ndarray]]]] = {}
+    pts: Dict[str, List[Optional[Tuple[np.ndarray, ...]]]] = {}
     for ex in extractions:
-        rows: List[Optional[Tuple[np.ndarray, np.ndarray]]] = []
+        rows: List[Optional[Tuple[np.ndarray, ...]]] = []
         for p in pairs:
             if ex == "efblr":
                 er, ec = extract_legs(p.ref, p.cur, config=config)
                 ok = er.target is not None and ec.target is not None
-                rows.append((er.points, ec.points) if ok else None)
+                if not ok:
+                    rows.append(None)
+                    continue
+                cr = leg_centres(p.ref, er.target.segments, config)
+                cc = leg_centres(p.cur, ec.target.segments, config)
+                rows.append((er.points, ec.points, cr, cc))
             else:
                 pr = leg_points(p.ref, oracle_segments(p.ref), config)
                 pc = leg_points(p.cur, oracle_segments(p.cur), config)
-                rows.append((pr, pc) if min(len(pr), len(pc)) >= 3 else None)
+                cr = leg_centres(p.ref, oracle_leg_segments(p.ref), config)
+                cc = leg_centres(p.cur, oracle_leg_segments(p.cur), config)
+                rows.append((pr, pc, cr, cc) if min(len(pr), len(pc)) >= 3 else None)
         pts[ex] = rows
     for ex in extractions:
         for m in methods:
@@ -204,7 +227,8 @@ def evaluate(
                 if rc is None:
                     errs.append(np.full(3, np.nan))  # extraction failure
                     continue
-                loc = match_points(rc[0], rc[1], method=m, seed=seed + k, config=config)
+                loc = match_points(rc[0], rc[1], method=m, seed=seed + k, config=config,
+                                   ref_centres=rc[2], cur_centres=rc[3])  # fmt: skip
                 errs.append(_error(loc.z, p.z))
             out[(ex, m)] = np.array(errs).reshape(-1, 3)
     return out
@@ -292,6 +316,12 @@ VARIANTS: Dict[str, Tuple[str, Callable[[Config], Config]]] = {
     "compress": ("beam-aware: arcs shrunk to leg size", _match(point_placement="compress")),
     "circle": ("beam-aware: points on a leg-circle model", _match(point_placement="circle")),
     "symmetric": ("both scans' fields: SF_rf(z) + SF_cr(z^-1)", _match(symmetric=True)),
+    "centres": (
+        "closed-form 2-point registration of occlusion-aware leg centres",
+        _match(centres="closed"),
+    ),
+    "centres_seed": ("the method started at the centres' z", _match(centres="seed")),
+    "centres_best": ("the method, or the centres' z if its SF is lower", _match(centres="best")),
     "circle+symmetric": (
         "leg-circle points and both fields",
         _match(point_placement="circle", symmetric=True),

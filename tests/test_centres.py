@@ -1,0 +1,93 @@
+"""Occlusion-aware leg centres and their closed-form registration (MatchConfig.centres)."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from conftest import apply_inverse
+
+from hll.config import DEFAULT
+from hll.legs import find_leg_patterns
+from hll.match import match_points, register_centres
+from hll.pipeline import leg_centres
+from hll.sim import leg_pair_scan
+
+RHO = 0.25 * (DEFAULT.legs.wid[0] + DEFAULT.legs.wid[1])  # the radius leg_centres assumes
+H_DEG = math.degrees(DEFAULT.legs.beam_half_angle)
+
+
+def _polar(r, deg):
+    return (r * math.cos(math.radians(deg)), r * math.sin(math.radians(deg)))
+
+
+@pytest.mark.parametrize("z", [(0.0, 0.0, 0.0), (0.08, -0.05, 0.3), (-0.2, 0.15, -0.7)])
+@pytest.mark.parametrize("swap", [False, True])
+def test_two_point_registration_recovers_a_known_z_exactly(z, swap):
+    z = np.array(z)
+    ref = np.array([[0.45, 0.12], [0.38, -0.15]])
+    cur = apply_inverse(ref, z)  # z maps cur onto ref: ref = R(phi) cur + t
+    if swap:  # which current leg is which reference leg is not known
+        cur = cur[::-1]
+    assert np.allclose(register_centres(ref, cur), z, atol=1e-12)
+
+
+def test_two_point_registration_of_coincident_centres_is_nan():
+    assert np.all(np.isnan(register_centres([[0.4, 0.0], [0.4, 0.0]], [[0.4, 0.1], [0.5, 0.1]])))
+
+
+def _half_hidden_scan():
+    near, far = _polar(0.36, 0.0), _polar(0.60, 15.0)
+    scan = leg_pair_scan([near, far], leg_radius=RHO, half_angle_deg=H_DEG)
+    r = np.where(scan.valid, scan.ranges, np.inf)
+    lab = np.where(r < 0.45, "near", np.where(r < 0.85, "far", ""))  # which leg each return is
+    segs = [tuple(np.flatnonzero(lab == k)[[0, -1]]) for k in ("near", "far")]
+    return scan, segs, np.array([near, far])
+
+
+def test_far_leg_half_hidden_centre_comes_from_its_free_end():
+    scan, segs, truth = _half_hidden_scan()
+    a, z = segs[1]
+    assert scan.ranges[a - 1] < scan.ranges[a] - 0.1  # the near leg masks its low end
+    occ = leg_centres(scan, segs, DEFAULT)
+    mid = []
+    for a, z in segs:  # the arc-middle estimate: nearest range + radius, middle bearing
+        d, b = scan.ranges[a : z + 1].min() + RHO, 0.5 * (scan.bearings[a] + scan.bearings[z])
+        mid.append((d * math.cos(b), d * math.sin(b)))
+    e_occ, e_mid = np.hypot(*(occ - truth).T), np.hypot(*(np.array(mid) - truth).T)
+    assert e_mid[1] > 0.08  # the middle of the visible half is far off
+    assert e_occ[1] < 0.02 and e_occ[1] < 0.25 * e_mid[1]
+    assert e_occ[0] == pytest.approx(e_mid[0], abs=1e-12)  # both ends free: the middle
+
+
+def test_efblr_segments_give_centres_and_closed_z():
+    near, far = np.array(_polar(0.36, -8.0)), np.array(_polar(0.52, 14.0))
+    z = np.array([0.04, -0.03, math.radians(12.0)])
+    cur_legs = apply_inverse(np.array([near, far]), z)
+    ref_scan = leg_pair_scan([near, far], leg_radius=RHO, half_angle_deg=H_DEG)
+    cur_scan = leg_pair_scan(list(map(tuple, cur_legs)), leg_radius=RHO, half_angle_deg=H_DEG)
+    pr = find_leg_patterns(ref_scan, DEFAULT.legs)
+    pc = find_leg_patterns(cur_scan, DEFAULT.legs)
+    assert pr and pc and len(pr[0].segments) == 2 and len(pc[0].segments) == 2
+    cr = leg_centres(ref_scan, pr[0].segments, DEFAULT)
+    cc = leg_centres(cur_scan, pc[0].segments, DEFAULT)
+    assert np.all(np.hypot(*(cr - [near, far]).T) < 0.02)
+    cfg = replace(DEFAULT, match=replace(DEFAULT.match, centres="closed"))
+    loc = match_points(ref_scan.points(), cur_scan.points(), config=cfg,
+                       ref_centres=cr, cur_centres=cc)  # fmt: skip
+    assert loc.ok and loc.nfev == 1
+    assert np.all(np.abs(loc.z - z) < [0.02, 0.02, 0.05]), loc.z
+    off = match_points(ref_scan.points(), cur_scan.points(), ref_centres=cr, cur_centres=cc)
+    assert off.nfev > 1  # the default ignores the centres (the paper's sNDT)
+
+
+def test_centres_fall_back_to_the_method_without_two_centres_each():
+    scan, segs, _ = _half_hidden_scan()
+    pts = scan.points()
+    cfg = replace(DEFAULT, match=replace(DEFAULT.match, centres="closed"))
+    one = leg_centres(scan, segs[:1], cfg)
+    loc = match_points(pts, pts, config=cfg, ref_centres=one, cur_centres=one)
+    assert loc.nfev > 1 and np.all(np.abs(loc.z) < 0.02)
+    bad = replace(DEFAULT, match=replace(DEFAULT.match, centres="nope"))
+    with pytest.raises(ValueError, match="centres"):
+        match_points(pts, pts, config=bad)
