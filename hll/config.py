@@ -143,6 +143,14 @@ class MatchConfig:
     occlusion_margin : float
         A leg arc's end is hidden when the reading just beyond it is nearer
         than the arc by more than this (m): the nearer leg masks it there.
+    narrow_arc : float
+        An arc narrower than a whole leg's, 2 (h + alpha), by more than this
+        many bearing steps, with another leg nearer, has the end facing that
+        leg taken as hidden even when no nearer reading borders it.
+    centres_tol : float
+        The centres are used only when the two scans' leg separations
+        |n2 - n1| and |m2 - m1| agree within this (m): a rigid motion keeps
+        it, a misplaced centre does not (then the method alone answers).
     """
 
     max_fev: int = 1000
@@ -152,6 +160,8 @@ class MatchConfig:
     symmetric: bool = False
     centres: str = "off"
     occlusion_margin: float = 0.02
+    narrow_arc: float = 2.0
+    centres_tol: float = 0.03
 
 
 @dataclass(frozen=True)

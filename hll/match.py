@@ -203,7 +203,8 @@ def match_points(
     With ``config.match.centres`` other than ``"off"`` and two leg centres
     per scan, the closed-form :func:`register_centres` z is used as well:
     as the answer (``"closed"``), as the initial guess (``"seed"``), or
-    kept instead of the method's answer when its SF is lower (``"best"``).
+    kept instead of the method's answer when its SF is lower (``"best"``);
+    only when the two leg separations agree within ``centres_tol``.
 
     Parameters
     ----------
@@ -231,8 +232,9 @@ def match_points(
         Parameters (default :data:`hll.config.DEFAULT`).
     ref_centres, cur_centres : array_like (2, 2), optional
         Leg centres of each scan (``hll.pipeline.leg_centres``), used only
-        by ``config.match.centres``; anything but two per scan falls back
-        to the method alone.
+        by ``config.match.centres``; anything but two per scan, or leg
+        separations differing by more than ``config.match.centres_tol``,
+        falls back to the method alone.
 
     Returns
     -------
@@ -284,7 +286,10 @@ def match_points(
     zc = None
     if mode != "off" and ref_centres is not None and cur_centres is not None:
         rc, cc = np.asarray(ref_centres, dtype=float), np.asarray(cur_centres, dtype=float)
-        if rc.shape == (2, 2) and cc.shape == (2, 2):
+        gap = lambda c: float(np.hypot(*(c[1] - c[0])))  # noqa: E731
+        if (rc.shape == (2, 2) and cc.shape == (2, 2) and np.all(np.isfinite(rc))
+                and np.all(np.isfinite(cc))
+                and abs(gap(rc) - gap(cc)) <= cfg.match.centres_tol):  # fmt: skip
             zc = register_centres(rc, cc)
             zc = zc if np.all(np.isfinite(zc)) else None
     if zc is not None and mode == "closed":

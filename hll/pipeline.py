@@ -147,7 +147,8 @@ def leg_centres(scan: Scan, segments, config: Optional[Config] = None) -> np.nda
     range d and bearing beta is seen over bearings beta ± (h + alpha),
     h = ``LegConfig.beam_half_angle`` and alpha = asin(rho / d), and every
     reading reports its nearest surface, d - rho.  So per segment
-    d = min(range) + rho, and beta is the middle of the arc when both of
+    d = min(range) + rho (the median of the three nearest readings, so that
+    one stray echo is not taken for the leg), and beta is the middle of the arc when both of
     its ends are free; when one end is hidden (the next reading beyond it
     is nearer by more than ``MatchConfig.occlusion_margin``: the nearer leg
     masks this one there; or the sweep ends there) beta is taken from the
@@ -171,21 +172,31 @@ def leg_centres(scan: Scan, segments, config: Optional[Config] = None) -> np.nda
     rho = 0.25 * (cfg.legs.wid[0] + cfg.legs.wid[1])
     h = cfg.legs.beam_half_angle
     margin = cfg.match.occlusion_margin
-    out = []
+    step = float(np.median(np.abs(np.diff(scan.bearings)))) if len(scan.bearings) > 1 else 0.0
+    arcs = []  # (r_min, first, last reading) of each segment with a valid reading
     for a, z in segments:
         idx = np.arange(a, z + 1)
         idx = idx[scan.valid[idx]]
-        if not idx.size:
-            continue
-        r = scan.ranges[idx]
-        r_min = float(r.min())
+        if idx.size:  # nearest range: the median of the three nearest (one spike is no leg)
+            r_min = float(np.median(np.sort(scan.ranges[idx])[:3]))
+            arcs.append((r_min, int(idx[0]), int(idx[-1])))
+    out = []
+    for r_min, i0, i1 in arcs:
         d = r_min + rho
         alpha = math.asin(min(rho / d, 1.0))
-        i0, i1 = int(idx[0]), int(idx[-1])
-        step = float(np.median(np.diff(scan.bearings))) if len(scan.bearings) > 1 else 0.0
+        b_lo, b_hi = float(scan.bearings[i0]), float(scan.bearings[i1])
         lo_hidden = _end_hidden(scan, i0, -1, r_min, margin)
         hi_hidden = _end_hidden(scan, i1, +1, r_min, margin)
-        b_lo, b_hi = float(scan.bearings[i0]), float(scan.bearings[i1])
+        nearer = [j for j, o in enumerate(arcs) if o[0] < r_min - margin]
+        short = (b_hi - b_lo + step) < 2 * (h + alpha) - cfg.match.narrow_arc * step
+        if short and nearer and not (lo_hidden or hi_hidden):
+            # narrower than a whole leg and another leg is nearer: the end facing
+            # it is masked even though no nearer return borders it (faded echoes)
+            o = arcs[min(nearer, key=lambda j: arcs[j][0])]
+            if scan.bearings[o[1]] + scan.bearings[o[2]] < b_lo + b_hi:
+                lo_hidden = True
+            else:
+                hi_hidden = True
         if lo_hidden and not hi_hidden:
             beta = b_hi + 0.5 * step - (h + alpha)
         elif hi_hidden and not lo_hidden:

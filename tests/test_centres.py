@@ -91,3 +91,28 @@ def test_centres_fall_back_to_the_method_without_two_centres_each():
     bad = replace(DEFAULT, match=replace(DEFAULT.match, centres="nope"))
     with pytest.raises(ValueError, match="centres"):
         match_points(pts, pts, config=bad)
+
+
+def test_one_stray_echo_inside_an_arc_does_not_move_the_centre():
+    scan, segs, truth = _half_hidden_scan()
+    a, z = segs[0]
+    ranges = scan.ranges.copy()
+    ranges[(a + z) // 2] = 0.07  # a lone artifact in the near leg's arc
+    spiked = type(scan)(scan.bearings, ranges)
+    clean, dirty = leg_centres(scan, segs, DEFAULT), leg_centres(spiked, segs, DEFAULT)
+    assert np.allclose(clean, dirty, atol=1e-9)
+    assert np.hypot(*(dirty[0] - truth[0])) < 0.01
+
+
+def test_centres_are_used_only_when_the_leg_separations_agree():
+    ref = np.array([[0.45, 0.12], [0.38, -0.15]])
+    z = np.array([0.05, 0.02, 0.2])
+    scan, _, _ = _half_hidden_scan()
+    pts = scan.points()
+    cfg = replace(DEFAULT, match=replace(DEFAULT.match, centres="closed"))
+    cur = apply_inverse(ref, z)
+    loc = match_points(pts, apply_inverse(pts, z), config=cfg, ref_centres=ref, cur_centres=cur)
+    assert loc.nfev == 1 and np.allclose(loc.z, z)
+    cur[1] += [0.0, 0.05]  # one centre misplaced by 5 cm: separations differ
+    loc = match_points(pts, apply_inverse(pts, z), config=cfg, ref_centres=ref, cur_centres=cur)
+    assert loc.nfev > 1  # the method alone

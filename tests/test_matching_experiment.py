@@ -132,10 +132,10 @@ def test_pipeline_uses_the_configured_placement(pairs):
     assert len(a.points) == len(b.points) and not np.allclose(a.points, b.points)
 
 
-def test_oracle_leg_segments_span_each_leg_once():
-    labels = [None, "leg1", "leg1", "leg0", "leg0", "leg1", None, "static"]
-    scan = Scan(np.linspace(-1, 1, 8), np.full(8, 0.5), truth={"labels": labels})
-    assert matching.oracle_leg_segments(scan) == [(1, 5), (3, 4)]
+def test_oracle_leg_segments_are_each_legs_longest_run():
+    labels = [None, "leg1", "leg1", "leg0", "leg1", "leg1", "leg1", "static", "leg0", "leg0"]
+    scan = Scan(np.linspace(-1, 1, 10), np.full(10, 0.5), truth={"labels": labels})
+    assert matching.oracle_leg_segments(scan) == [(4, 6), (8, 9)]
     scan.truth["labels"] = [None] * 8
     assert matching.oracle_leg_segments(scan) == []
 

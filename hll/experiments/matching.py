@@ -168,19 +168,19 @@ def oracle_segments(scan: Scan) -> List[Tuple[int, int]]:
 
 
 def oracle_leg_segments(scan: Scan) -> List[Tuple[int, int]]:
-    """One span (first, last index) per target leg label: the legs' segments for centres.
+    """The longest run (first, last index) of each target leg label: one segment per leg.
 
-    Unlike :func:`oracle_segments` a leg whose run is broken (by the other
-    leg's nearer readings, say) is one span; spans of legs not seen are left
-    out.
+    A leg's readings can be broken by the other leg's nearer ones, by a
+    stray echo, or show up as a lone far return inside the nearer leg's
+    arc; its longest run is the arc as EFBLR would cut it.  Legs not seen
+    are left out; sorted by first index.
     """
+    best: Dict[str, Tuple[int, int]] = {}
     lab = scan.truth["labels"]
-    segs = []
-    for leg in ("leg0", "leg1"):
-        idx = [i for i, x in enumerate(lab) if x == leg]
-        if idx:
-            segs.append((min(idx), max(idx)))
-    return sorted(segs)
+    for a, z in oracle_segments(scan):
+        if lab[a] not in best or z - a > best[lab[a]][1] - best[lab[a]][0]:
+            best[lab[a]] = (a, z)
+    return sorted(best.values())
 
 
 def _error(z_est: np.ndarray, z_true: np.ndarray) -> np.ndarray:
@@ -319,6 +319,10 @@ VARIANTS: Dict[str, Tuple[str, Callable[[Config], Config]]] = {
     "centres": (
         "closed-form 2-point registration of occlusion-aware leg centres",
         _match(centres="closed"),
+    ),
+    "centres_any": (
+        "centres, without the leg-separation check",
+        _match(centres="closed", centres_tol=float("inf")),
     ),
     "centres_seed": ("the method started at the centres' z", _match(centres="seed")),
     "centres_best": ("the method, or the centres' z if its SF is lower", _match(centres="best")),
