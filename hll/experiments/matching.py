@@ -33,7 +33,8 @@ those pairs too.  ``legs`` is the fraction of pairs with legs in both scans.
 
 ``python -m hll.experiments.matching --pairs 100 --out docs/matching.md``;
 ``--variants`` adds rows for the variants of :data:`VARIANTS` (grid, RANSAC,
-point placement, symmetric matching).
+point placement, symmetric matching, the leg centres'
+closed-form registration of ``MatchConfig.centres``).
 """
 
 from __future__ import annotations
