@@ -139,7 +139,9 @@ class MatchConfig:
         two leg correspondences the one with |phi| <= 90°).  ``"seed"``: that z is the initial guess
         (and the box centre) of the method unless ``x0`` is given.
         ``"best"``: the method as usual, then the centres' z instead when
-        its SF is lower.  Measured as above.
+        its SF is lower.  ``"fit"``: the method as usual, then the centres'
+        z instead when the method's fit is poor (``centres_fit``).
+        Measured as above.
     occlusion_margin : float
         A leg arc's end is hidden when the reading just beyond it is nearer
         than the arc by more than this (m): the nearer leg masks it there.
@@ -151,6 +153,13 @@ class MatchConfig:
         The centres are used only when the two scans' leg separations
         |n2 - n1| and |m2 - m1| agree within this (m): a rigid motion keeps
         it, a misplaced centre does not (then the method alone answers).
+    centres_fit : float
+        ``centres = "fit"``: the method's answer stands when its SF per
+        current point reaches this fraction of the reference points' own SF
+        per point at z = 0 (a perfect fit); below, the arcs did not match
+        alike (occlusion changed them) and the centres' z is taken.  On the
+        simulator static pairs reach 0.91-1.01 (10th-90th percentile),
+        moving pairs with ±18° 0.60-1.00 (docs/matching.md).
     """
 
     max_fev: int = 1000
@@ -162,6 +171,7 @@ class MatchConfig:
     occlusion_margin: float = 0.02
     narrow_arc: float = 2.0
     centres_tol: float = 0.03
+    centres_fit: float = 0.95
 
 
 @dataclass(frozen=True)

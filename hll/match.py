@@ -146,7 +146,7 @@ def _symmetric(forward: SNDTObjective, back_grid: NDTGrid, ref_points: np.ndarra
 
 
 #: Values of ``MatchConfig.centres``.
-CENTRE_MODES = ("off", "closed", "seed", "best")
+CENTRE_MODES = ("off", "closed", "seed", "best", "fit")
 
 
 def register_centres(ref_centres, cur_centres) -> np.ndarray:
@@ -203,8 +203,10 @@ def match_points(
     With ``config.match.centres`` other than ``"off"`` and two leg centres
     per scan, the closed-form :func:`register_centres` z is used as well:
     as the answer (``"closed"``), as the initial guess (``"seed"``), or
-    kept instead of the method's answer when its SF is lower (``"best"``);
-    only when the two leg separations agree within ``centres_tol``.
+    kept instead of the method's answer when its SF is lower (``"best"``),
+    or when the method's fit is poor (``"fit"``: per current point, SF at
+    its answer below ``centres_fit`` times the reference's own per-point
+    SF at z = 0); only when the two leg separations agree within ``centres_tol``.
 
     Parameters
     ----------
@@ -344,6 +346,14 @@ def match_points(
         if fc < out.fun:
             out.z, out.fun = zc, fc
             out.message = "closed-form registration of the leg centres (lower SF)"
+            success = True
+    if zc is not None and mode == "fit" and out.fun != 0.0:
+        inl = ref[grid.inliers]
+        own = grid.objective(inl).fun(np.zeros(3)) / len(inl)  # a perfect fit, per point
+        if own < 0 and (out.fun / len(cur)) / own < cfg.match.centres_fit:
+            fc = objective.fun(zc)
+            out.z, out.fun = zc, fc
+            out.message = "closed-form registration of the leg centres (the method's fit is poor)"
             success = True
     if out.fun == 0.0:
         out.status = "no_overlap"

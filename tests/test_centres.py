@@ -116,3 +116,20 @@ def test_centres_are_used_only_when_the_leg_separations_agree():
     cur[1] += [0.0, 0.05]  # one centre misplaced by 5 cm: separations differ
     loc = match_points(pts, apply_inverse(pts, z), config=cfg, ref_centres=ref, cur_centres=cur)
     assert loc.nfev > 1  # the method alone
+
+
+def test_fit_mode_keeps_a_good_sndt_fit_and_takes_the_centres_on_a_poor_one():
+    scan, _, _ = _half_hidden_scan()
+    pts = scan.points()
+    ref = np.array([[0.45, 0.12], [0.38, -0.15]])
+    z = np.array([0.03, -0.02, 0.25])  # what the (here deliberately wrong) centres say
+    cur = apply_inverse(ref, z)
+
+    def run(fit):
+        cfg = replace(DEFAULT, match=replace(DEFAULT.match, centres="fit", centres_fit=fit))
+        return match_points(pts, pts, config=cfg, ref_centres=ref, cur_centres=cur)
+
+    good = run(DEFAULT.match.centres_fit)  # a self-match fits perfectly: sNDT stands
+    assert np.all(np.abs(good.z) < 0.02) and "centres" not in good.message
+    poor = run(1.5)  # no fit reaches 1.5 times a perfect one: the centres' z
+    assert np.allclose(poor.z, z) and poor.ok and "centres" in poor.message
