@@ -159,7 +159,8 @@ class MatchConfig:
         per point at z = 0 (a perfect fit); below, the arcs did not match
         alike (occlusion changed them) and the centres' z is taken.  On the
         simulator static pairs reach 0.91-1.01 (10th-90th percentile),
-        moving pairs with ±18° 0.60-1.00 (docs/matching.md).
+        moving pairs with ±18° 0.60-1.00; 0.95 cost the static protocol
+        2 points, 0.90 none (docs/matching.md).
     """
 
     max_fev: int = 1000
@@ -171,7 +172,7 @@ class MatchConfig:
     occlusion_margin: float = 0.02
     narrow_arc: float = 2.0
     centres_tol: float = 0.03
-    centres_fit: float = 0.95
+    centres_fit: float = 0.90
 
 
 @dataclass(frozen=True)

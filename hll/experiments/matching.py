@@ -328,12 +328,12 @@ VARIANTS: Dict[str, Tuple[str, Callable[[Config], Config]]] = {
     "centres_seed": ("the method started at the centres' z", _match(centres="seed")),
     "centres_best": ("the method, or the centres' z if its SF is lower", _match(centres="best")),
     "centres_fit": (
-        "the method, or the centres' z if its fit is poor",
+        "the method, or the centres' z if its fit is poor (centres_fit 0.90)",
         _match(centres="fit"),
     ),
-    "centres_fit0.9": (
-        "centres_fit with centres_fit = 0.90",
-        _match(centres="fit", centres_fit=0.90),
+    "centres_fit0.95": (
+        "centres_fit with centres_fit = 0.95",
+        _match(centres="fit", centres_fit=0.95),
     ),
     "circle+symmetric": (
         "leg-circle points and both fields",
