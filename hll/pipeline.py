@@ -153,7 +153,10 @@ def leg_centres(scan: Scan, segments, config: Optional[Config] = None) -> np.nda
     is nearer by more than ``MatchConfig.occlusion_margin``: the nearer leg
     masks this one there; or the sweep ends there) beta is taken from the
     free end, end bearing ± (h + alpha), with half a bearing step for the
-    reading grid.  With both ends hidden the middle is kept.
+    reading grid.  A segment narrower than a whole leg's 2 (h + alpha) by
+    more than ``MatchConfig.narrow_arc`` steps, with another segment nearer
+    and neither end flagged, has the end facing that segment taken as
+    hidden.  With both ends hidden the middle is kept.
 
     Parameters
     ----------
