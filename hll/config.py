@@ -131,6 +131,36 @@ class MatchConfig:
         points on the reference's field plus the reference's RANSAC/GD
         inliers on a field built from the current points (both scans'
         structure).  Newton ignores it.  Measured as above.
+    centres : str
+        Use the two leg centres (``hll.pipeline.leg_centres``, occlusion
+        aware) when both scans give exactly two.  ``"off"``: the paper's
+        sNDT matching alone.  ``"closed"``: z from the 2-point rigid
+        registration of the centres (``hll.match.register_centres``; of the
+        two leg correspondences the one with |phi| <= 90°).  ``"seed"``: that z is the initial guess
+        (and the box centre) of the method unless ``x0`` is given.
+        ``"best"``: the method as usual, then the centres' z instead when
+        its SF is lower.  ``"fit"``: the method as usual, then the centres'
+        z instead when the method's fit is poor (``centres_fit``).
+        Measured as above.
+    occlusion_margin : float
+        A leg arc's end is hidden when the reading just beyond it is nearer
+        than the arc by more than this (m): the nearer leg masks it there.
+    narrow_arc : float
+        An arc narrower than a whole leg's, 2 (h + alpha), by more than this
+        many bearing steps, with another leg nearer, has the end facing that
+        leg taken as hidden even when no nearer reading borders it.
+    centres_tol : float
+        The centres are used only when the two scans' leg separations
+        |n2 - n1| and |m2 - m1| agree within this (m): a rigid motion keeps
+        it, a misplaced centre does not (then the method alone answers).
+    centres_fit : float
+        ``centres = "fit"``: the method's answer stands when its SF per
+        current point reaches this fraction of the reference points' own SF
+        per point at z = 0 (a perfect fit); below, the arcs did not match
+        alike (occlusion changed them) and the centres' z is taken.  On the
+        simulator static pairs reach 0.91-1.01 (10th-90th percentile),
+        moving pairs with ±18° 0.60-1.00; 0.95 cost the static protocol
+        2 points, 0.90 none (docs/matching.md).
     """
 
     max_fev: int = 1000
@@ -138,6 +168,11 @@ class MatchConfig:
     search_half_width: Tuple[float, float, float] = (0.25, 0.25, 0.7853981633974483)
     point_placement: str = "axis"
     symmetric: bool = False
+    centres: str = "off"
+    occlusion_margin: float = 0.02
+    narrow_arc: float = 2.0
+    centres_tol: float = 0.03
+    centres_fit: float = 0.90
 
 
 @dataclass(frozen=True)
