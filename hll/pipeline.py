@@ -320,16 +320,26 @@ def match_legs(
 ) -> Localization:
     """Match the target legs of two extractions (``no_legs_*`` if one has none).
 
-    The Localization also carries both patterns and leg point sets.
+    With ``config.match.centres`` other than ``"off"``, the targets' leg
+    centres (:func:`leg_centres`) go to :func:`hll.match.match_points` when
+    both patterns have two legs.  The Localization also carries both
+    patterns and leg point sets.
     """
     if er.target is None or ec.target is None:
         which = "reference" if er.target is None else "current"
         loc = Localization(status=f"no_legs_{which}", method=method)
         loc.message = f"EFBLR found no leg pattern in the {which} scan"
     else:
+        cfg = config or DEFAULT
+        centres = {}
+        if cfg.match.centres != "off":  # both legs' occlusion-aware centres, when each has two
+            cr = leg_centres(er.scan, er.target.segments, cfg)
+            cc = leg_centres(ec.scan, ec.target.segments, cfg)
+            if len(cr) == 2 and len(cc) == 2:
+                centres = dict(ref_centres=cr, cur_centres=cc)
         loc = match_points(
             er.points, ec.points, method=method, x0=x0, bounds=bounds, seed=seed,
-            config=config, rng=rng,
+            config=config, rng=rng, **centres,
         )  # fmt: skip
     loc.pattern_reference, loc.pattern_current = er.pattern, ec.pattern
     loc.reference_points, loc.current_points = er.points, ec.points

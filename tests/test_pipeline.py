@@ -139,3 +139,28 @@ def test_extraction_experiment_runs_at_another_servo_step(capsys):
     assert out.startswith("`python -m hll.experiments.extraction --pairs 1")
     assert "--step-deg 3" in out
     assert "| corridor | 2/2 |" in out  # both sweeps of the pair saw the legs
+
+
+def test_match_legs_passes_the_leg_centres_when_asked():
+    from dataclasses import replace
+
+    from hll.config import DEFAULT
+    from hll.pipeline import extract_legs, match_legs
+    from hll.sim import Simulator
+
+    cfg = replace(DEFAULT, match=replace(DEFAULT.match, centres="closed"))
+    sim = Simulator("corridor", seed=2)
+    err_sndt, err_centres = [], []
+    for _ in range(6):
+        sim.follow_person()
+        a = sim.sweep(hold=True)
+        z = sim.displace_person(0.05, -0.03, 0.2)  # a known rigid leg motion
+        b = sim.sweep(hold=True)
+        sim.reset_person_displacement()
+        er, ec = extract_legs(a, b, motion=sim.sweep(), config=cfg)
+        if er.target is None or ec.target is None:
+            continue
+        err_sndt.append(abs(match_legs(er, ec, config=DEFAULT).z[2] - z[2]))
+        err_centres.append(abs(match_legs(er, ec, config=cfg).z[2] - z[2]))
+    assert len(err_centres) >= 4
+    assert np.median(err_centres) < 0.075 < np.median(err_sndt)
