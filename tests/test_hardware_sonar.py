@@ -87,7 +87,10 @@ def test_no_echo_is_nan_within_timeout(no_stray_threads):
 
 
 def test_echo_stuck_high_is_nan_not_a_hang(no_stray_threads):
-    d, s = open_pair([STUCK_HIGH, 1160])
+    # timeout 0.1 s (deadline 0.25 s): which of the two ended the read is
+    # asserted, and under CI load a report 40 ms late once beat the 0.13 s
+    # deadline of the default 40 ms timeout
+    d, s = open_pair([STUCK_HIGH, 1160], timeout_s=0.1)
     with d, s:
         t = time.monotonic()
         assert math.isnan(s.read())
