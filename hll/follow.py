@@ -28,9 +28,10 @@ def to_robot(pose, xy) -> np.ndarray:
 class PersonTracker:
     """Constant-velocity Kalman filter of the leg pair's position in the world.
 
-    State ``[x, y, vx, vy]``.  Each cycle brings the current leg centroid
-    (a position measurement) and, from the matched z over the time between
-    the two scans, the legs' velocity (a velocity measurement).
+    State ``[x, y, vx, vy]``.  Each sweep may bring a position fix of the
+    person (:func:`hll.loop.track_scans`), dated by its readings, and
+    optionally a velocity from the matched z; the velocity is otherwise
+    the filter's, from the fixes.
     """
 
     def __init__(self, config: FollowConfig = FollowConfig()) -> None:
@@ -100,20 +101,27 @@ class PersonTracker:
         self.t = t
 
     def update(self, t: float, position, velocity=None, sigma: Optional[float] = None) -> None:
-        """Fuse a world position (2,) and optionally a velocity (2,) measured at ``t``.
+        """Fuse a world position (2,) and/or a velocity (2,) measured at ``t``.
 
+        ``position`` may be None (a velocity alone, once a track exists);
         ``sigma`` (m) overrides ``config.sigma_position`` for this position.
         """
         c = self.config
         sp = c.sigma_position if sigma is None else float(sigma)
-        pos = np.asarray(position, dtype=np.float64)
+        if position is None and (velocity is None or self.x is None):
+            raise ValueError("a first fix needs a position; an update needs something")
         if self.x is None:
+            pos = np.asarray(position, dtype=np.float64)
             self.x = np.array([pos[0], pos[1], 0.0, 0.0])
             self.P = np.diag([sp**2] * 2 + [0.5**2] * 2)
             self.t = t
         else:
             self.predict(t)
-        zs, hs, rs = [pos], [np.eye(2, 4)], [sp**2]
+        zs, hs, rs = [], [], []
+        if position is not None:
+            zs.append(np.asarray(position, dtype=np.float64))
+            hs.append(np.eye(2, 4))
+            rs.append(sp**2)
         if velocity is not None:
             zs.append(np.asarray(velocity, dtype=np.float64))
             hs.append(np.eye(2, 4, 2))

@@ -492,8 +492,8 @@ def run_loop(
                 )
                 fixes = track_scans(tracker, pose, (er, ec), cfg)
                 vel_z = z_velocity(loc, er, ec, pose, cfg) if velocity_source == "z" else None
-                if vel_z is not None:
-                    tracker.update(fixes[-1][0], fixes[-1][1], vel_z)
+                if vel_z is not None and tracker.position is not None:
+                    tracker.update(ec.scan.time_of(ec.target.indices), None, vel_z)
                 if not fixes:
                     tracker.miss(t_now)
                 legs_robot = None if not fixes else to_robot(pose, fixes[-1][1]).tolist()

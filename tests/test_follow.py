@@ -93,3 +93,12 @@ def test_follow_command_never_drives_into_a_standing_person():
     assert v * cfg.move_s == pytest.approx(0.5 - cfg.min_gap)
     v, _ = follow_command(far_target, cfg, person_now=(0.2, 0.1))
     assert v == 0.0
+
+
+def test_a_velocity_alone_updates_a_track_but_cannot_start_one():
+    tr = PersonTracker()
+    with pytest.raises(ValueError, match="first fix needs a position"):
+        tr.update(0.0, None, [0.1, 0.0])
+    tr.update(0.0, [1.0, 0.0])
+    tr.update(1.0, None, [0.2, 0.0])
+    assert tr.x[2] > 0.1 and tr.position[0] > 1.0  # moved on the velocity alone
