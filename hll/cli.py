@@ -93,6 +93,7 @@ EXPERIMENTS = {
     "ndt-tuning": "hll.experiments.ndt_tuning",
     "extraction": "hll.experiments.extraction",
     "matching": "hll.experiments.matching",
+    "follow-oracle": "hll.experiments.follow_oracle",
     "table2": "hll.experiments.table2",
     "table3": "hll.experiments.table3",
     "all": "hll.experiments.report",

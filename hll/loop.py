@@ -409,6 +409,7 @@ def run_loop(
     log: Callable[[str], None] = print,
     velocity_source: str = "positions",
     status: Callable[[str], None] = lambda text: None,
+    fix_source: Optional[Callable[..., List[tuple]]] = None,
 ) -> RunResult:
     """Follow the person until ``cycles`` or ``duration`` (platform time) run out.
 
@@ -431,6 +432,11 @@ def run_loop(
     status : callable
         Receives what the loop is doing now ("cycle 3: sweep 2/2", ...), for
         a live display (:class:`hll.run.StatusLine`).
+    fix_source : callable, optional
+        ``(tracker, pose, (ref_extraction, cur_extraction), config) -> fixes``
+        that fuses the cycle's fixes into the tracker (default
+        :func:`track_scans`); experiments swap in an oracle
+        (:mod:`hll.experiments.follow_oracle`).
     velocity_source : str
         ``"positions"`` (default): the tracker sees only the dated leg
         positions (:func:`leg_fixes`), two per cycle, and its velocity comes
@@ -450,6 +456,7 @@ def run_loop(
     if velocity_source not in ("positions", "z"):
         raise ValueError(f"velocity_source must be 'positions' or 'z', got {velocity_source!r}")
     cfg = config or DEFAULT
+    fix_source = fix_source or track_scans
     tracker = PersonTracker(cfg.follow)
     rng = random_source(method, seed)
     result = RunResult()
@@ -490,7 +497,7 @@ def run_loop(
                     rng=rng,
                     gate=gate,
                 )
-                fixes = track_scans(tracker, pose, (er, ec), cfg)
+                fixes = fix_source(tracker, pose, (er, ec), cfg)
                 vel_z = z_velocity(loc, er, ec, pose, cfg) if velocity_source == "z" else None
                 if vel_z is not None and tracker.position is not None:
                     tracker.update(ec.scan.time_of(ec.target.indices), None, vel_z)

@@ -220,3 +220,29 @@ def test_table3_repetitions_add_a_robustness_table(tmp_path):
     assert json.loads((tmp_path / "table3.json").read_text())[1]["rep"] == 1
     with pytest.raises(ValueError, match="reps"):
         table3.run_table3(str(tmp_path), envs=[ENV], cycles=1, config=CFG, reps=0)
+
+
+def test_follow_oracle_feeds_the_loop_the_truth(capsys):
+    from hll.experiments import follow_oracle
+    from hll.loop import run_loop
+    from hll.platform import SimPlatform
+    from hll.sim import Simulator
+
+    sim = Simulator(ENV, seed=0)
+    fixes = []
+    source = follow_oracle.oracle_fixes(sim, 0.0, np.random.default_rng(0))
+
+    def spy(tracker, pose, exs, config):
+        out = source(tracker, pose, exs, config)
+        fixes.extend(out)
+        return out
+
+    run_loop(SimPlatform(sim), cycles=2, method="newton", log=lambda s: None, fix_source=spy)
+    assert fixes and all(src == "oracle" for _, _, src in fixes)
+    for t, p, _ in fixes:  # noise 0: the true person, at the beam's time
+        np.testing.assert_allclose(p, sim.legs_world(t).mean(axis=0), atol=1e-12)
+    argv = ["--envs", ENV, "--seeds", "1", "--cycles", "2", "--noise", "0.05"]
+    assert follow_oracle.main(argv) == 0
+    out = capsys.readouterr().out
+    assert "| the loop's own | 1 |" in out and "| truth + 5 cm noise | 1 |" in out
+    assert follow_oracle.main(["--noise", "-1"]) == 2

@@ -1,0 +1,136 @@
+"""How good must the fixes be?  The follow loop fed the simulator's truth.
+
+The robot loop (:func:`hll.loop.run_loop`) runs as usual, sweeps, extraction
+and matching included, but the tracker's fixes come from the simulator's
+true person position instead of the sonar (:func:`oracle_fixes`): one per
+sweep in which the beam passes the person within the sonar's range (80 cm,
+±90°), at the time it does, with Gaussian noise of a given standard
+deviation per axis.  Everything downstream (Kalman tracker, follower,
+drive, the sonar's blind spots) is the loop's own.  Comparing noise levels
+with the loop's real fixes (3-10 cm off, and sometimes on the wrong object)
+separates what the follower can do from what the fixes let it do.
+
+Run ``python -m hll.experiments.follow_oracle --help``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import sys
+from typing import Any, Dict, List, Optional, Sequence
+
+import numpy as np
+
+from hll.config import DEFAULT, Config
+
+ENVS = ("corridor", "room", "concrete_wood", "stone_glass")
+
+
+def oracle_fixes(sim: Any, noise_m: float, rng: np.random.Generator, max_range: float = 0.8):
+    """A ``fix_source`` for :func:`hll.loop.run_loop` that reads the simulator's truth.
+
+    Parameters
+    ----------
+    sim : hll.sim.Simulator
+        The simulator the loop runs on (its scans carry the truth).
+    noise_m : float
+        Standard deviation (m) of the Gaussian noise on each axis of a fix.
+    rng : numpy.random.Generator
+    max_range : float
+        The sonar's range (m): beyond it, or behind the sweep, no fix.
+    """
+
+    def fixes(tracker, pose, exs, config) -> List[tuple]:
+        out = []
+        for ex in exs:
+            scan = ex.scan
+            legs = np.asarray(scan.truth["legs_robot_per_reading"]).mean(axis=1)
+            bearing = np.arctan2(legs[:, 1], legs[:, 0])
+            k = int(np.argmin(np.abs(np.angle(np.exp(1j * (bearing - scan.bearings))))))
+            if np.hypot(*legs[k]) < max_range and abs(bearing[k]) < np.pi / 2:
+                t = float(scan.times[k])
+                p = sim.legs_world(t).mean(axis=0) + rng.normal(0.0, noise_m, 2)
+                tracker.update(t, p)
+                out.append((t, p, "oracle"))
+        return out
+
+    return fixes
+
+
+def run_one(
+    env: str, seed: int, cycles: int, noise_m: Optional[float], config: Config
+) -> Dict[str, Any]:
+    """One run; ``noise_m`` None is the loop's own fixes."""
+    from hll.loop import run_loop, summarize
+    from hll.platform import SimPlatform
+    from hll.sim import Simulator
+
+    sim = Simulator(env, seed=seed, config=config)
+    source = None
+    if noise_m is not None:
+        source = oracle_fixes(sim, noise_m, np.random.default_rng([seed, 7]))
+    res = run_loop(
+        SimPlatform(sim),
+        cycles=cycles,
+        method="newton",
+        seed=seed,
+        config=config,
+        log=lambda line: None,
+        fix_source=source,
+    )
+    s = summarize(res)
+    return dict(
+        env=env,
+        seed=seed,
+        noise=noise_m,
+        cycles=s["cycles"],
+        completed=s["reason"] == "cycles",
+        on_person=s.get("track_ok_fraction", 0.0),
+    )
+
+
+def report(rows: Sequence[Dict[str, Any]], cycles: int) -> str:
+    """A Markdown table: per fix source, runs that lasted all cycles, mean cycles, on person."""
+    lines = [
+        f"| fixes | runs | lasted {cycles} cycles | mean cycles | track on the person |",
+        "|---|---|---|---|---|",
+    ]
+    for noise in dict.fromkeys(r["noise"] for r in rows):
+        rs = [r for r in rows if r["noise"] == noise]
+        name = "the loop's own" if noise is None else f"truth + {100 * noise:.0f} cm noise"
+        lines.append(
+            f"| {name} | {len(rs)} | {sum(r['completed'] for r in rs)} | "
+            f"{np.mean([r['cycles'] for r in rs]):.1f} | "
+            f"{100 * np.mean([r['on_person'] for r in rs]):.0f} % |"
+        )
+    return "\n".join(lines)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """``python -m hll.experiments.follow_oracle``; 0 on success, 2 on bad arguments."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--noise", type=float, nargs="+", default=[0.05, 0.10], help="m")
+    ap.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1 per map")
+    ap.add_argument("--cycles", type=int, default=60)
+    ap.add_argument("--envs", nargs="+", default=list(ENVS), choices=ENVS)
+    ap.add_argument("--jobs", type=int, default=1)
+    a = ap.parse_args(argv)
+    if a.seeds < 1 or a.cycles < 1 or any(n < 0 for n in a.noise):
+        print("follow_oracle: --seeds, --cycles >= 1 and --noise >= 0", file=sys.stderr)
+        return 2
+    runs = list(itertools.product([None, *a.noise], a.envs, range(a.seeds)))
+    if a.jobs > 1:
+        import joblib
+
+        rows = joblib.Parallel(n_jobs=a.jobs)(
+            joblib.delayed(run_one)(e, s, a.cycles, n, DEFAULT) for n, e, s in runs
+        )
+    else:
+        rows = [run_one(e, s, a.cycles, n, DEFAULT) for n, e, s in runs]
+    print(report(rows, a.cycles))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
