@@ -381,8 +381,14 @@ class ClusterConfig:
     ----------
     eps : float
         DBSCAN neighbourhood radius (m).  Neighbouring readings of one object
-        are 1.7 cm apart at 50 cm and 2.8 cm at 80 cm with a 2° servo step;
-        5 cm joins them and still separates objects a hand apart.
+        are 1.7 cm apart at 50 cm and 2.8 cm at 80 cm with a 2° servo step,
+        2.6 and 4.2 cm with the default 3° step.  A single lost or stray
+        reading inside a leg's arc doubles that gap: at 3° and 5 cm it split
+        every leg beyond 48 cm into two clusters (or one and noise), and the
+        pieces then failed SCE or ``wid``.  6 cm bridges one such reading to
+        57 cm and still separates objects a hand apart: per-scan detection
+        at 3° went from 88.2 to 91.0 % (2°: 91.0 to 90.9 %), point precision
+        unchanged, 7 cm gave no more (``docs/extraction.md``).
     min_samples : int
         DBSCAN density threshold MinPts (core points need this many
         neighbours, themselves included).
@@ -402,7 +408,7 @@ class ClusterConfig:
         at most about stp(F) + wid = 0.6 m apart.
     """
 
-    eps: float = 0.05
+    eps: float = 0.06
     min_samples: int = 3
     rd_th: float = 0.03
     stance_radius: float = 0.5

@@ -35,6 +35,22 @@ def test_dbscan_labels_clusters_and_drops_noise():
     assert cluster_scan(Scan([0.0, 0.1], [0.5, 0.5])).n_clusters == 0
 
 
+def test_a_lost_reading_does_not_split_a_leg_at_3_degrees():
+    # a 3° sweep: a leg at 55 cm with one reading lost (no echo) inside its arc
+    b = np.radians(np.arange(-90.0, 90.1, 3.0))
+    r = np.full(b.size, np.nan)
+    arc = np.flatnonzero(np.abs(np.degrees(b)) <= 18)
+    r[arc] = 0.55
+    r[arc[len(arc) // 2]] = np.nan
+    c = cluster_scan(Scan(b, r))
+    assert c.n_clusters == 1 and np.all(c.labels[np.isfinite(r)] == 0)
+    # two legs a hand (8 cm) apart stay two clusters
+    r2 = np.full(b.size, np.nan)
+    r2[(np.degrees(b) >= -15) & (np.degrees(b) <= -3)] = 0.40
+    r2[(np.degrees(b) >= 9) & (np.degrees(b) <= 21)] = 0.40
+    assert cluster_scan(Scan(b, r2)).n_clusters == 2
+
+
 def test_sce_removes_static_and_keeps_moving():
     post, box = (0.3, 0.45, 0.05), (0.35, -0.45, 0.08)
     a = sweep([post, box, (0.45, 0.0, 0.06)], 1)
