@@ -469,6 +469,20 @@ class LegConfig:
         Our deviation from the paper, whose legs are measured still.  A
         still scan keeps the paper's limit: an 80 cm drum at 75 cm measures
         0.50 m, inside the slack, and a moving one would pass.
+    swing_narrow : float
+        Slack (m) taken off the lower limit of ``wid`` for the *near* leg of
+        a two-leg pattern (TLA, SJM, FWS, both forms), in scans of moving
+        objects only.  The swinging leg crosses the beam against the sweep
+        at up to 1 m/s, so its bearing moves back 6–24° while the beam
+        passes over it (simulator truth, 3° steps) and its arc comes out
+        short: 0.06–0.09 m for a 12 cm leg, under the paper's 10 cm.  In
+        every scan this fixed, the near leg moved against the sweep.  0.04
+        took per-scan detection at 3° from 91.0 to 93.0 % (2°: 90.9 to
+        93.1 %), point precision 97.6 to 97.4 % (2°: 97.6 to 97.5 %), one
+        more false target in 800 scans (0.02: 92.1 %, 0.03: 92.4 %, 0.06:
+        93.1 % with precision 97.3 %; ``docs/extraction.md``).  A lone
+        segment (TLT) keeps the paper's limit, so the cat, whose segments
+        measure under 10 cm, is still no leg.  Our deviation from the paper.
     """
 
     s_max: float = 0.85
@@ -482,6 +496,7 @@ class LegConfig:
     beam_half_angle: float = 0.2094
     beam_aware: bool = True
     sweep_blur: float = 0.15
+    swing_narrow: float = 0.04
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,9 @@ extraction", ``docs/extraction.md``):
 
 * ``sweep_blur``: a walker's legs move while the servo sweeps over them, so
   a legs-together blob is allowed to exceed ``tog`` by this much;
+* ``swing_narrow``: the near leg of a two-leg pattern may be narrower than
+  ``wid`` by this much (the swinging leg crossing the beam against the
+  sweep shows a short arc); a lone segment keeps the paper's limit;
 * stance legs (:func:`find_stance_patterns`): the standing leg of a walker,
   removed by SCE as static, is given back as the second leg of a two-leg
   pattern whose other leg moved.
@@ -178,9 +181,14 @@ def _segment(falling: Edge, rising: Edge) -> Tuple[int, int]:
     return falling.last, rising.first - 1
 
 
-def _pair(kind: str, near: Tuple[int, int], far: Tuple[int, int], dr: float, geo, c, gap):
-    """Two legs: ``near`` must be a leg; the range difference decides the pattern."""
-    if not _within(geo.width(*near), c.wid):
+def _pair(
+    kind: str, near: Tuple[int, int], far: Tuple[int, int], dr: float, geo, c, gap, narrow=0.0
+):
+    """Two legs: ``near`` must be a leg; the range difference decides the pattern.
+
+    ``narrow`` lowers ``wid``'s lower limit for the near leg (see ``swing_narrow``).
+    """
+    if not _within(geo.width(*near), (c.wid[0] - narrow, c.wid[1])):
         return None
     if kind == "TLA":
         ok = dr < c.stp_j[0] and (gap is None or _within(gap, c.sin))
@@ -191,10 +199,13 @@ def _pair(kind: str, near: Tuple[int, int], far: Tuple[int, int], dr: float, geo
     return [near, far] if ok else None
 
 
-def _match(kind: str, e: Sequence[Edge], geo: _Geometry, c: LegConfig, blur: float = 0.0):
+def _match(
+    kind: str, e: Sequence[Edge], geo: _Geometry, c: LegConfig, blur: float = 0.0, narrow=0.0
+):
     """Segments if edges ``e`` form pattern ``kind`` under the limits, else None.
 
-    ``blur`` is the slack on ``tog``'s upper limit (see ``sweep_blur``).
+    ``blur`` is the slack on ``tog``'s upper limit (see ``sweep_blur``),
+    ``narrow`` that on the near leg's lower ``wid`` limit (``swing_narrow``).
     """
     ks = "".join(x.kind for x in e)
     if kind == "TLT":
@@ -210,7 +221,7 @@ def _match(kind: str, e: Sequence[Edge], geo: _Geometry, c: LegConfig, blur: flo
             return None
         r1, r2 = geo.range_of(*s1), geo.range_of(*s2)
         near, far = (s1, s2) if r1 <= r2 else (s2, s1)
-        return _pair(kind, near, far, abs(r1 - r2), geo, c, geo.gap(s1[1], s2[0]))
+        return _pair(kind, near, far, abs(r1 - r2), geo, c, geo.gap(s1[1], s2[0]), narrow)
     if ks in ("FFR", "FRR"):  # the near leg hides the far one's inner edge
         if ks == "FFR":
             far, near = (e[0].last, e[1].first - 1), _segment(e[1], e[2])
@@ -218,7 +229,9 @@ def _match(kind: str, e: Sequence[Edge], geo: _Geometry, c: LegConfig, blur: flo
             near, far = _segment(e[0], e[1]), (e[1].last, e[2].first - 1)
         if far[1] < far[0]:
             return None
-        return _pair(kind, near, far, geo.range_of(*far) - geo.range_of(*near), geo, c, None)
+        return _pair(
+            kind, near, far, geo.range_of(*far) - geo.range_of(*near), geo, c, None, narrow
+        )
     return None
 
 
@@ -243,12 +256,14 @@ def find_leg_patterns(
         The scan holds moving objects only (SCE's refined scan): a
         legs-together blob may then exceed ``tog`` by ``sweep_blur``, the
         legs having moved while the beam passed over them.  A still object
-        is held to the paper's limit.
+        is held to the paper's limit.  Likewise the near leg of a two-leg
+        pattern may be ``swing_narrow`` under ``wid``'s lower limit.
     """
     rg = range_array(scan, config.s_max, config.despike)
     edges = vertical_edges(rg, config.edge_threshold, background=config.s_max)
     geo = _Geometry(scan, rg, config)
     blur = config.sweep_blur if moving else 0.0
+    narrow = config.swing_narrow if moving else 0.0
     used = np.zeros(len(edges), dtype=bool)
     found: List[LegPattern] = []
     for kind, n in _FORMS:
@@ -257,7 +272,7 @@ def find_leg_patterns(
             if used[j : j + n].any():
                 j += 1
                 continue
-            segs = _match(kind, edges[j : j + n], geo, config, blur)
+            segs = _match(kind, edges[j : j + n], geo, config, blur, narrow)
             if segs is None:
                 j += 1
                 continue

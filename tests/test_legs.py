@@ -68,6 +68,17 @@ def test_tlt_legs_together_stretched_by_the_sweep():
     assert kinds(crafted((-42, 42, 0.45)), moving=True) == []  # 60 cm: no pair of legs
 
 
+def test_a_swinging_near_leg_narrowed_by_the_sweep():
+    # the near leg crossed the beam against the sweep: its arc shows 7.5 cm, under wid
+    frr = crafted((-6, 6, 0.36), (8, 22, 0.62))
+    assert kinds(frr, moving=True) == ["FWS"]
+    assert kinds(frr, replace(RAW, swing_narrow=0.0), moving=True) == []  # the paper's wid
+    assert kinds(frr) == []  # a still scan gets no slack
+    # a lone segment that narrow (the cat) is no leg, moving or not
+    assert kinds(crafted((-6, 6, 0.36)), moving=True) == []
+    assert kinds(crafted((-4, 4, 0.36), (8, 22, 0.62)), moving=True) == []  # 5 cm: too narrow
+
+
 @pytest.mark.parametrize(
     "name, objects",
     [
