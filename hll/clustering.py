@@ -42,8 +42,31 @@ def _fast_sklearn():
         return sklearn.config_context(assume_finite=True)
 
 
+def dbscan_eps(bearings: np.ndarray, config: ClusterConfig = ClusterConfig()) -> float:
+    """DBSCAN's radius for a sweep: ``eps``, raised to bridge one lost reading.
+
+    Parameters
+    ----------
+    bearings : ndarray
+        The sweep's bearings (rad); their median step is the servo step.
+    config : ClusterConfig
+
+    Returns
+    -------
+    float
+        ``max(eps, 2 bridge_range sin(step))``: the distance between the two
+        readings either side of a lost one on an object at ``bridge_range``.
+    """
+    b = np.asarray(bearings, dtype=np.float64)
+    step = float(np.median(np.abs(np.diff(b)))) if b.size > 1 else 0.0
+    return max(config.eps, 2.0 * config.bridge_range * np.sin(step))
+
+
 def cluster_scan(scan: Scan, config: ClusterConfig = ClusterConfig()) -> Clusters:
-    """DBSCAN (scikit-learn) on a scan's echo points: significant clusters, noise dropped."""
+    """DBSCAN (scikit-learn) on a scan's echo points: significant clusters, noise dropped.
+
+    The radius is :func:`dbscan_eps` of the scan's bearings.
+    """
     from sklearn.cluster import DBSCAN  # deferred: scikit-learn takes a second to import on a Pi
 
     labels = np.full(len(scan), -1, dtype=np.intp)
@@ -52,7 +75,8 @@ def cluster_scan(scan: Scan, config: ClusterConfig = ClusterConfig()) -> Cluster
     if len(pts) < config.min_samples:
         return Clusters(labels, np.empty((0, 2)))
     with _fast_sklearn():
-        lab = DBSCAN(eps=config.eps, min_samples=config.min_samples).fit_predict(pts)
+        eps = dbscan_eps(scan.bearings, config)
+        lab = DBSCAN(eps=eps, min_samples=config.min_samples).fit_predict(pts)
     labels[valid] = lab
     k = int(lab.max()) + 1
     centroids = np.array([pts[lab == j].mean(axis=0) for j in range(k)]).reshape(-1, 2)

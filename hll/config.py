@@ -381,14 +381,21 @@ class ClusterConfig:
     ----------
     eps : float
         DBSCAN neighbourhood radius (m).  Neighbouring readings of one object
-        are 1.7 cm apart at 50 cm and 2.8 cm at 80 cm with a 2° servo step,
-        2.6 and 4.2 cm with the default 3° step.  A single lost or stray
-        reading inside a leg's arc doubles that gap: at 3° and 5 cm it split
-        every leg beyond 48 cm into two clusters (or one and noise), and the
-        pieces then failed SCE or ``wid``.  6 cm bridges one such reading to
-        57 cm and still separates objects a hand apart: per-scan detection
-        at 3° went from 88.2 to 91.0 % (2°: 91.0 to 90.9 %), point precision
-        unchanged, 7 cm gave no more (``docs/extraction.md``).
+        are 1.7 cm apart at 50 cm and 2.8 cm at 80 cm with a 2° servo step;
+        5 cm joins them and still separates objects a hand apart.  Raised
+        for coarser steps by ``bridge_range``.
+    bridge_range : float
+        DBSCAN's radius is raised to ``2 bridge_range sin(step)``
+        (:func:`hll.clustering.dbscan_eps`, ``step`` the sweep's servo step)
+        when that exceeds ``eps``: the gap left by one lost or stray reading
+        on an object at this range (m).  At the default 3° step and 5 cm a
+        single lost reading split every leg beyond 48 cm into two clusters
+        (or one and noise), and the pieces then failed SCE or ``wid``.  0.55 m
+        gives 5.8 cm at 3° (2°: ``eps`` unchanged): per-scan detection at 3°
+        went from 88.2 to 90.8 % (seed 2: 91.5 to 93.5 %), precision
+        unchanged (seed 2: 97.6 to 97.3 %); a fixed 6 cm at 2° cost 0.6
+        points of precision on seed 2, hence the step rule
+        (``docs/extraction.md``).  Our addition; the paper gives no values.
     min_samples : int
         DBSCAN density threshold MinPts (core points need this many
         neighbours, themselves included).
@@ -408,7 +415,8 @@ class ClusterConfig:
         at most about stp(F) + wid = 0.6 m apart.
     """
 
-    eps: float = 0.06
+    eps: float = 0.05
+    bridge_range: float = 0.55
     min_samples: int = 3
     rd_th: float = 0.03
     stance_radius: float = 0.5
@@ -476,11 +484,15 @@ class LegConfig:
         at up to 1 m/s, so its bearing moves back 6–24° while the beam
         passes over it (simulator truth, 3° steps) and its arc comes out
         short: 0.06–0.09 m for a 12 cm leg, under the paper's 10 cm.  In
-        every scan this fixed, the near leg moved against the sweep.  0.04
-        took per-scan detection at 3° from 91.0 to 93.0 % (2°: 90.9 to
-        93.1 %), point precision 97.6 to 97.4 % (2°: 97.6 to 97.5 %), one
-        more false target in 800 scans (0.02: 92.1 %, 0.03: 92.4 %, 0.06:
-        93.1 % with precision 97.3 %; ``docs/extraction.md``).  A lone
+        every scan this fixed, the near leg moved against the sweep.  A
+        pattern that holds only with this slack ranks after all others in
+        :func:`hll.legs.select_target` (static objects that survived SCE
+        otherwise won over the legs by priority, in the room).  0.04 took
+        per-scan detection at 3° from 90.8 to 92.8 % (2°: 91.0 to 93.4 %;
+        seed 2: 93.5 to 94.5 %, 91.0 to 93.7 %), point precision 97.6 to
+        97.4 % (2°: 97.7, unchanged; seed 2: 97.3 unchanged, 97.9 to
+        97.7 %); 0.02: 92.1 %, 0.03: 92.4 %, 0.06: 93.1 % with precision
+        97.3 % (3°, before the ranking; ``docs/extraction.md``).  A lone
         segment (TLT) keeps the paper's limit, so the cat, whose segments
         measure under 10 cm, is still no leg.  Our deviation from the paper.
     """

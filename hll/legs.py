@@ -86,6 +86,10 @@ class LegPattern:
         Reading indices of all the pattern's leg points.
     centre : (2,) ndarray
         Mean of the leg points (robot frame, m).
+    slack : bool
+        The pattern holds only with ``swing_narrow``'s slack (its near leg
+        is narrower than ``wid``): :func:`select_target` ranks it after
+        every pattern within the paper's limits.
     """
 
     kind: str
@@ -93,6 +97,7 @@ class LegPattern:
     segments: List[Tuple[int, int]]
     indices: np.ndarray = field(repr=False)
     centre: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
+    slack: bool = False
 
 
 def range_array(scan: Scan, s_max: float, despike: bool = False) -> np.ndarray:
@@ -286,7 +291,8 @@ def find_leg_patterns(
                 continue
             r, b = scan.ranges[idx], scan.bearings[idx]
             centre = np.array([np.mean(r * np.cos(b)), np.mean(r * np.sin(b))])
-            found.append(LegPattern(kind, tuple(edges[j : j + n]), segs, idx, centre))
+            slack = narrow > 0 and _match(kind, edges[j : j + n], geo, config, blur) is None
+            found.append(LegPattern(kind, tuple(edges[j : j + n]), segs, idx, centre, slack))
             used[j : j + n] = True
             j += n
     return found
@@ -338,7 +344,10 @@ def select_target(
     """The target's pattern.
 
     Without ``near`` (no track yet): the highest-priority pattern, the
-    nearest to the robot among equals.  With ``near`` (where the tracker
+    nearest to the robot among equals; a pattern that holds only with
+    ``swing_narrow``'s slack ranks after every other (``LegPattern.slack``:
+    a static object that survived SCE must not win over the legs through
+    the slack).  With ``near`` (where the tracker
     expects the legs, robot frame): the pattern nearest to it within
     ``gate`` metres whatever its kind, since once a person is tracked a
     distant two-legs-apart look-alike must not win over their legs
@@ -348,7 +357,8 @@ def select_target(
         return None
     if near is None:
         return min(
-            patterns, key=lambda p: (PATTERNS.index(p.kind), float(np.linalg.norm(p.centre)))
+            patterns,
+            key=lambda p: (p.slack, PATTERNS.index(p.kind), float(np.linalg.norm(p.centre))),
         )
     anchor = np.asarray(near, dtype=np.float64)
     best = min(patterns, key=lambda p: float(np.linalg.norm(p.centre - anchor)))

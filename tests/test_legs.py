@@ -79,6 +79,16 @@ def test_a_swinging_near_leg_narrowed_by_the_sweep():
     assert kinds(crafted((-4, 4, 0.36), (8, 22, 0.62)), moving=True) == []  # 5 cm: too narrow
 
 
+def test_a_pattern_held_by_the_slack_ranks_last():
+    # a narrow static object with something behind it (FWS only through swing_narrow)
+    # must not win over a leg pair within the paper's limits
+    s = crafted((-66, -54, 0.36), (-52, -38, 0.62), (20, 36, 0.45))
+    found = find_leg_patterns(s, RAW, moving=True)
+    assert sorted(p.kind for p in found) == ["FWS", "TLT"]
+    assert [p.slack for p in found if p.kind == "FWS"] == [True]
+    assert select_target(found).kind == "TLT"
+
+
 @pytest.mark.parametrize(
     "name, objects",
     [
