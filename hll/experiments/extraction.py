@@ -16,8 +16,8 @@ Matching success uses the paper's thresholds (|dx|, |dy| < 0.075 m,
 |phi| < 0.075 rad); errors are reported per axis.
 
 ``python -m hll.experiments.extraction --pairs 200`` (the README's figures);
-``--step-deg 3`` runs the simulated servo at 3° steps (``docs/extraction.md``
-has both).
+``--step-deg 2`` runs the simulated servo at 2° steps instead of the
+default 3° (``docs/extraction.md`` has both).
 """
 
 from __future__ import annotations
@@ -195,7 +195,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--envs", nargs="+", default=list(ENVS), choices=ENVS)
     ap.add_argument("--methods", nargs="+", default=["newton", "cednlgsa"])
     ap.add_argument(
-        "--step-deg", type=float, default=None, help="simulated servo step (default: config's, 2°)"
+        "--step-deg", type=float, default=None, help="simulated servo step (default: config's, 3°)"
     )
     ap.add_argument("--out", help="also write the report to this Markdown file")
     args = ap.parse_args(argv)
