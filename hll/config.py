@@ -396,6 +396,9 @@ class ClusterConfig:
         unchanged (seed 2: 97.6 to 97.3 %); a fixed 6 cm at 2° cost 0.6
         points of precision on seed 2, hence the step rule
         (``docs/extraction.md``).  Our addition; the paper gives no values.
+        **Off by default (0)**: in the follow loop it cost the corridor
+        runs their track (person tracked in 58-61 % of cycles against
+        70-73 % without, seeds 0-19, 30 cycles), whatever it gains per scan.
     min_samples : int
         DBSCAN density threshold MinPts (core points need this many
         neighbours, themselves included).
@@ -416,7 +419,7 @@ class ClusterConfig:
     """
 
     eps: float = 0.05
-    bridge_range: float = 0.55
+    bridge_range: float = 0.0
     min_samples: int = 3
     rd_th: float = 0.03
     stance_radius: float = 0.5

@@ -37,22 +37,26 @@ def test_dbscan_labels_clusters_and_drops_noise():
 
 
 def test_a_lost_reading_does_not_split_a_leg_at_3_degrees():
-    # a 3° sweep: a leg at 53 cm with one reading lost (no echo) inside its arc
+    # with bridge_range set (off by default): a 3° sweep, a leg at 53 cm with
+    # one reading lost (no echo) inside its arc
+    bridged = ClusterConfig(bridge_range=0.55)
     b = np.radians(np.arange(-90.0, 90.1, 3.0))
     r = np.full(b.size, np.nan)
     arc = np.flatnonzero(np.abs(np.degrees(b)) <= 18)
     r[arc] = 0.53
     r[arc[len(arc) // 2]] = np.nan
-    c = cluster_scan(Scan(b, r))
+    c = cluster_scan(Scan(b, r), bridged)
     assert c.n_clusters == 1 and np.all(c.labels[np.isfinite(r)] == 0)
+    assert cluster_scan(Scan(b, r)).n_clusters == 2  # the default splits it
     # two legs a hand (8 cm) apart stay two clusters
     r2 = np.full(b.size, np.nan)
     r2[(np.degrees(b) >= -15) & (np.degrees(b) <= -3)] = 0.40
     r2[(np.degrees(b) >= 9) & (np.degrees(b) <= 21)] = 0.40
-    assert cluster_scan(Scan(b, r2)).n_clusters == 2
+    assert cluster_scan(Scan(b, r2), bridged).n_clusters == 2
     # at 2° the readings are close enough: the radius stays eps
-    assert dbscan_eps(BEARINGS) == ClusterConfig().eps
-    assert dbscan_eps(b) > ClusterConfig().eps
+    assert dbscan_eps(BEARINGS, bridged) == bridged.eps
+    assert dbscan_eps(b, bridged) > bridged.eps
+    assert dbscan_eps(b) == ClusterConfig().eps  # off by default
 
 
 def test_sce_removes_static_and_keeps_moving():
