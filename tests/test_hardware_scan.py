@@ -50,7 +50,9 @@ def simulated_echo(daemon: FakePigpiod):
 def pigpio_scanner(d: FakePigpiod, sleeps=None):
     pi = _pigpio.connect(d.host, d.port)
     servo = PigpioServo(pi=pi, sleep=(sleeps.append if sleeps is not None else time.sleep))
-    sonar = PigpioSonar(23, 24, pi=pi)
+    # a generous echo timeout: these tests are about the sweep's plumbing;
+    # under CI load a 40 ms watchdog once fired before the fake daemon's echo
+    sonar = PigpioSonar(23, 24, pi=pi, timeout_s=0.2)
     sc = SweepScanner(servo, sonar, angles_deg=ANGLES)
     sc.finalizers.append(lambda: _pigpio.stop(pi))
     return sc

@@ -21,6 +21,9 @@ R1160 = C20 * 1160e-6 / 2
 
 
 def open_pair(echo, **kw):
+    # a generous echo timeout unless a test is about the watchdog itself (it
+    # passes timeout_s): under CI load the fake daemon's report can come late
+    kw.setdefault("timeout_s", 0.2)
     d = FakePigpiod(echo)
     try:
         s = PigpioSonar(23, 24, host=d.host, port=d.port, **kw)
@@ -32,12 +35,13 @@ def open_pair(echo, **kw):
 
 def test_reference_arithmetic():
     assert SonarConfig().temperature_c == 20.0
+    assert SonarConfig().timeout_s == 0.04  # no echo -> NaN within ~40 ms (issue 6)
     assert speed_of_sound(20.0) == pytest.approx(343.42)
     assert R1160 == pytest.approx(0.1991836, abs=1e-7)
 
 
 def test_1160us_echo_reads_0200m(no_stray_threads):
-    d, s = open_pair([1160])
+    d, s = open_pair([1160], timeout_s=SonarConfig().timeout_s)  # its WDOG is asserted
     with d, s:
         r = s.read()
         assert s.last_width_us == 1160.0  # both edges' ticks, exact
@@ -194,7 +198,7 @@ def test_close_is_idempotent_and_leaves_nothing(no_stray_threads):
     d = FakePigpiod([1160])
     with d:
         client_threads = set(threading.enumerate())
-        with PigpioSonar(23, 24, host=d.host, port=d.port) as s:
+        with PigpioSonar(23, 24, host=d.host, port=d.port, timeout_s=0.2) as s:
             assert d.notification_count() == 1
             assert len(set(threading.enumerate()) - client_threads) >= 1  # pigpio's thread
             s.read()
@@ -213,7 +217,7 @@ def test_shared_connection_is_not_stopped():
     with FakePigpiod([1160]) as d:
         pi = _pigpio.connect(d.host, d.port)
         try:
-            with PigpioSonar(23, 24, pi=pi) as s:
+            with PigpioSonar(23, 24, pi=pi, timeout_s=0.2) as s:
                 assert s.read() == pytest.approx(R1160, abs=1e-9)
             assert pi.connected
             assert pi.get_current_tick() > 0
@@ -254,7 +258,7 @@ def test_delay_between_arming_and_trigger_is_not_no_echo(no_stray_threads):
 
         pi.gpio_trigger = slow_trigger
         try:
-            with PigpioSonar(23, 24, pi=pi) as s:
+            with PigpioSonar(23, 24, pi=pi, timeout_s=0.2) as s:
                 assert s.read() == pytest.approx(R1160, abs=1e-9)
                 assert s.last_outcome == "echo"
         finally:
