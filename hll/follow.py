@@ -73,31 +73,28 @@ class PersonTracker:
         c = self.config
         if self.x is None or self.t is None:
             return c.gate[1]
-        dt = max(0.0, t - self.t)
-        f = np.eye(4)
-        f[0, 2] = f[1, 3] = dt
-        p = (f @ self.P @ f.T)[:2, :2] + self._q(dt)[:2, :2] + np.eye(2) * c.sigma_position**2
+        p = self._propagated(t)[1][:2, :2] + np.eye(2) * c.sigma_position**2
         sigma = float(np.sqrt(np.max(np.linalg.eigvalsh(p))))
         return float(np.clip(3.0 * sigma, c.gate[0], c.gate[1]))
 
-    def _q(self, dt: float) -> np.ndarray:
+    def _propagated(self, t: float) -> Tuple[np.ndarray, np.ndarray]:
+        """State and covariance carried to ``t`` by the constant-velocity model."""
+        dt = max(0.0, t - self.t)
+        f = np.eye(4)
+        f[0, 2] = f[1, 3] = dt
         q = self.config.accel_noise**2
         g = np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]]) * q
         qm = np.zeros((4, 4))
         qm[np.ix_([0, 2], [0, 2])] = g
         qm[np.ix_([1, 3], [1, 3])] = g
-        return qm
+        return f @ self.x, f @ self.P @ f.T + qm
 
     def predict(self, t: float) -> None:
         """Propagate the state to time ``t`` (s)."""
         if self.x is None or self.t is None:
             self.t = t
             return
-        dt = max(0.0, t - self.t)
-        f = np.eye(4)
-        f[0, 2] = f[1, 3] = dt
-        self.x = f @ self.x
-        self.P = f @ self.P @ f.T + self._q(dt)
+        self.x, self.P = self._propagated(t)
         self.t = t
 
     def update(self, t: float, position, velocity=None, sigma: Optional[float] = None) -> None:

@@ -235,34 +235,39 @@ def track_scans(tracker: PersonTracker, pose, exs, config: Config) -> List[tuple
     """
     out = []
     for ex in exs:
-        if tracker.position is None:  # no track: EFBLR's choice of target
-            if ex.target is not None:
-                t = ex.scan.time_of(ex.target.indices)
-                p = to_world(pose, leg_position(ex, config))
-                out.append((t, p, "legs"))
-                tracker.update(t, p, sigma=fix_sigma(ex.scan, ex.target.indices, config))
-            continue
-        t_scan = ex.scan.time_of(np.flatnonzero(ex.scan.valid))
-        near = to_robot(pose, tracker.at(t_scan))
-        gate = tracker.gate(t_scan)
-        # candidates: every leg pattern, and the clusters near the track; the
-        # nearest to the prediction wins, a cluster only by a clear margin
-        cand = []
-        for pat in ex.patterns:
-            pos = pattern_position(ex.scan, pat, config)
-            cand.append((float(np.linalg.norm(pos - near)), pos, pat.indices, "legs"))
-        got = cluster_fix(ex, near, gate, config)
-        if got is not None:
-            pos, idx = got
-            d = float(np.linalg.norm(pos - near)) + config.follow.cluster_margin
-            cand.append((d, pos, idx, "cluster"))
-        cand = [c for c in cand if c[0] <= gate]
-        if cand:
-            _, pos, idx, source = min(cand, key=lambda c: c[0])
+        fix = _scan_fix(tracker, pose, ex, config)
+        if fix is not None:
+            pos, idx, source = fix
             t, p = ex.scan.time_of(idx), to_world(pose, pos)
             out.append((t, p, source))
             tracker.update(t, p, sigma=fix_sigma(ex.scan, idx, config))
     return out
+
+
+def _scan_fix(tracker: PersonTracker, pose, ex, config: Config) -> Optional[tuple]:
+    """``(position (robot frame), indices, source)`` of one scan's fix, or None."""
+    if tracker.position is None:  # no track: EFBLR's choice of target
+        if ex.target is None:
+            return None
+        return leg_position(ex, config), ex.target.indices, "legs"
+    t_scan = ex.scan.time_of(np.flatnonzero(ex.scan.valid))
+    near = to_robot(pose, tracker.at(t_scan))
+    gate = tracker.gate(t_scan)
+    # candidates: every leg pattern, and the clusters near the track; the
+    # nearest to the prediction wins, a cluster only by a clear margin
+    cand = []
+    for pat in ex.patterns:
+        pos = pattern_position(ex.scan, pat, config)
+        cand.append((float(np.linalg.norm(pos - near)), pos, pat.indices, "legs"))
+    got = cluster_fix(ex, near, gate, config)
+    if got is not None:
+        pos, idx = got
+        d = float(np.linalg.norm(pos - near)) + config.follow.cluster_margin
+        cand.append((d, pos, idx, "cluster"))
+    cand = [c for c in cand if c[0] <= gate]
+    if not cand:
+        return None
+    return min(cand, key=lambda c: c[0])[1:]
 
 
 def z_velocity(loc, er, ec, pose, config: Config) -> Optional[np.ndarray]:
