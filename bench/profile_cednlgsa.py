@@ -19,20 +19,10 @@ import pstats
 import time
 
 import numpy as np
+from test_bench_pipeline import first_pair_with_legs  # bench/ is on sys.path when run
 
 from hll import chaos
-from hll.pipeline import extract_legs, localize, match_legs
-from hll.sim import Simulator
-
-
-def _pair():
-    sim = Simulator("room", seed=5)
-    for _ in range(20):
-        a, b = sim.pair()
-        if localize(a, b).pattern_current:
-            return a, b
-        sim.follow_person()
-    raise SystemExit("no pair with legs found")
+from hll.pipeline import extract_legs, match_legs
 
 
 def _median_ms(fn, runs, setup=None):
@@ -77,7 +67,7 @@ def main(argv=None):
     ap.add_argument("--runs", type=int, default=10)
     ap.add_argument("--cprofile", action="store_true", help="also print a cProfile")
     args = ap.parse_args(argv)
-    a, b = _pair()
+    a, b = first_pair_with_legs()  # the pair the pipeline bench times
     er, ec = extract_legs(a, b)
     n = args.runs
 

@@ -60,15 +60,20 @@ def kernels(request, monkeypatch):
     return request.param
 
 
-@pytest.fixture(scope="module")
-def raw_pair():
+def first_pair_with_legs():
+    """The first simulated raw pair (room, seed 5) whose current scan shows legs."""
     sim = Simulator("room", seed=5)
     for _ in range(20):
         a, b = sim.pair()
         if localize(a, b).pattern_current:
             return a, b
         sim.follow_person()
-    pytest.fail("no pair with legs found")
+    raise LookupError("no pair with legs found in 20 tries")
+
+
+@pytest.fixture(scope="module")
+def raw_pair():
+    return first_pair_with_legs()
 
 
 def _rounds(kernels, fast):
