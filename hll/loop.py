@@ -72,16 +72,18 @@ def _num(v) -> Optional[float]:
     return v if np.isfinite(v) else None
 
 
-def random_source(method: str, seed: Optional[int]) -> Any:
+def random_source(method: str, seed: Optional[int], config: Optional[Config] = None) -> Any:
     """One random source for a whole run: FOChSRandom for ``cednlgsa``, else MT19937.
 
     Kept across cycles, so the chaotic system's transient is paid once and a
     run is reproduced by replaying its cycles in order with the same seed.
+    The chaotic source is built with ``config.chaos`` (default
+    :data:`hll.config.DEFAULT`).
     """
     if method == "cednlgsa":
         from hll.chaos import FOChSRandom
 
-        return FOChSRandom(seed=seed)
+        return FOChSRandom(seed=seed, config=(config or DEFAULT).chaos)
     return np.random.Generator(np.random.MT19937(seed))
 
 
@@ -463,7 +465,7 @@ def run_loop(
     cfg = config or DEFAULT
     fix_source = fix_source or track_scans
     tracker = PersonTracker(cfg.follow)
-    rng = random_source(method, seed)
+    rng = random_source(method, seed, cfg)
     result = RunResult()
     rec = None
     if record:

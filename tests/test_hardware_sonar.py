@@ -263,3 +263,19 @@ def test_delay_between_arming_and_trigger_is_not_no_echo(no_stray_threads):
                 assert s.last_outcome == "echo"
         finally:
             _pigpio.stop(pi)
+
+
+@pytest.mark.parametrize("cls_name", ["PigpioSonar", "LgpioSonar"])
+def test_driver_defaults_are_sonar_config(cls_name):
+    """The drivers' keyword defaults come from SonarConfig (one parameter source)."""
+    import dataclasses
+    import inspect
+
+    from hll.hardware import sonar
+
+    params = inspect.signature(getattr(sonar, cls_name)).parameters
+    shared = [f.name for f in dataclasses.fields(SonarConfig) if f.name in params]
+    assert {"timeout_s", "cycle_s", "max_range_m", "temperature_c"} <= set(shared)
+    for name in shared:
+        if params[name].default is not inspect.Parameter.empty:
+            assert params[name].default == getattr(SonarConfig(), name), name

@@ -1,6 +1,7 @@
 """How the loop turns extracted scans into dated fixes of the person (hll.loop)."""
 
 import threading
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from hll.loop import (
     fix_sigma,
     pattern_position,
     prefilled,
+    random_source,
     search_aim,
     track_scans,
 )
@@ -161,3 +163,12 @@ def test_prefilled_numbers_are_the_ones_drawing_would_make():
     with prefilled(a, DEFAULT, "cednlgsa"):
         pass
     np.testing.assert_array_equal(a.random(40000, stream=0), b.random(40000, stream=0))
+
+
+def test_random_source_uses_the_configs_chaos():
+    """A run's chaotic source is built from ``config.chaos``, not the defaults."""
+    cfg = replace(DEFAULT, chaos=replace(DEFAULT.chaos, eta=2, transient=500))
+    g = random_source("cednlgsa", 4, cfg)
+    assert (g.eta, g.transient, g.config) == (2, 500, cfg.chaos)
+    assert random_source("cednlgsa", 4).eta == DEFAULT.chaos.eta
+    assert isinstance(random_source("newton", 4, cfg), np.random.Generator)

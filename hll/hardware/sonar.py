@@ -25,6 +25,8 @@ from hll.config import SonarConfig, speed_of_sound
 from hll.hardware import _pigpio
 from hll.hardware._pigpio import HardwareError, PigpioConnectionError
 
+_SC = SonarConfig()  # the drivers' defaults: one parameter source
+
 __all__ = [
     "HardwareError",
     "LgpioSonar",
@@ -297,9 +299,10 @@ class PigpioSonar(_EchoSonar):
 
     def __init__(self, trigger_gpio: int, echo_gpio: int, *, host: Optional[str] = None,
                  port: Optional[int] = None, pi: Any = None,
-                 temperature_c: float = 20.0, min_range_m: float = 0.02,
-                 max_range_m: float = 0.80, timeout_s: float = 0.04, cycle_s: float = 0.06,
-                 samples: int = 1, trigger_us: int = 10, command_timeout_s: float = 2.0,
+                 temperature_c: float = _SC.temperature_c, min_range_m: float = _SC.min_range_m,
+                 max_range_m: float = _SC.max_range_m, timeout_s: float = _SC.timeout_s,
+                 cycle_s: float = _SC.cycle_s, samples: int = _SC.samples,
+                 trigger_us: int = _SC.trigger_us, command_timeout_s: float = 2.0,
                  sleep: Callable[[float], None] = time.sleep,
                  clock: Callable[[], float] = time.monotonic) -> None:
         super().__init__(temperature_c=temperature_c, min_range_m=min_range_m,
@@ -441,9 +444,10 @@ class LgpioSonar(_EchoSonar):
     """
 
     def __init__(self, trigger_gpio: int, echo_gpio: int, *, chip: Optional[int] = None,
-                 temperature_c: float = 20.0, min_range_m: float = 0.02,
-                 max_range_m: float = 0.80, timeout_s: float = 0.04, cycle_s: float = 0.06,
-                 samples: int = 1, trigger_us: int = 10,
+                 temperature_c: float = _SC.temperature_c, min_range_m: float = _SC.min_range_m,
+                 max_range_m: float = _SC.max_range_m, timeout_s: float = _SC.timeout_s,
+                 cycle_s: float = _SC.cycle_s, samples: int = _SC.samples,
+                 trigger_us: int = _SC.trigger_us,
                  sleep: Callable[[float], None] = time.sleep,
                  clock: Callable[[], float] = time.monotonic, lgpio: Any = None) -> None:
         super().__init__(temperature_c=temperature_c, min_range_m=min_range_m,
