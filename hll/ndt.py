@@ -80,6 +80,7 @@ def _inverse2(cov: np.ndarray) -> np.ndarray:
     return inv
 
 
+@cache
 def _gate_consistency(chi2: float) -> float:
     """Factor that makes the covariance of gated 2-D Gaussian samples unbiased.
 
@@ -89,7 +90,7 @@ def _gate_consistency(chi2: float) -> float:
     shrinks the distribution step by step.
     """
     h = 0.5 * chi2
-    return (1.0 - np.exp(-h)) / (1.0 - np.exp(-h) * (1.0 + h))
+    return float((1.0 - np.exp(-h)) / (1.0 - np.exp(-h) * (1.0 + h)))
 
 
 def ransac_gaussian(
@@ -122,11 +123,13 @@ def ransac_gaussian(
     if comb(n, 3) <= config.ransac_exhaustive_max:
         idx = _all_triples(n)
     else:
-        idx = np.argsort(rng.random((config.ransac_hypotheses, n)), axis=1)[:, :3]
+        idx = np.ascontiguousarray(
+            np.argsort(rng.random((config.ransac_hypotheses, n)), axis=1)[:, :3], dtype=np.int_
+        )
     mean, cov, mask = np.empty(2), np.empty((2, 2)), np.empty(n, dtype=np.uint8)
     count = core.ransac_cell(
         np.ascontiguousarray(pts, dtype=np.float64),
-        np.ascontiguousarray(idx, dtype=np.int_),
+        idx,
         config.narrowness,
         config.min_std**2,
         config.ransac_chi2,
@@ -197,9 +200,15 @@ class NDTGrid:
                 break
             ij = ((pts - self.origins[g]) * inv_cell).astype(np.intp)
             key = ij[:, 1] * self.nx + ij[:, 0]
-            keys, inverse = np.unique(key, return_inverse=True)
-            for u, k in enumerate(keys):
-                members = np.flatnonzero(inverse == u)
+            order = np.argsort(key, kind="stable")  # cells by key, members in index order
+            ks = key[order]
+            cuts = np.flatnonzero(ks[1:] != ks[:-1]) + 1
+            starts, ends = np.r_[0, cuts], np.r_[cuts, len(ks)]
+            for a, b in zip(starts.tolist(), ends.tolist()):
+                if b - a < config.min_points:
+                    continue  # ransac_gaussian would refuse it without drawing
+                members = order[a:b]
+                k = int(ks[a])
                 fit = ransac_gaussian(pts[members], config, rng)
                 if fit is None:
                     continue
