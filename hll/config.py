@@ -180,15 +180,24 @@ class ConvergenceConfig:
     """The one convergence criterion of every optimizer (``converged_fev``).
 
     With h the best-so-far objective after each FE (``OptimizeResult.history``),
-    f* = h[-1] the final best and tol = max(ftol_abs, ftol_rel * |f*|):
+    f* = h[-1] the final best, x* its point and tol = max(ftol_abs, ftol_rel * |f*|):
 
-    * ``converged_fev`` = the first FE k (1-based) with h[k] <= f* + tol, i.e.
-      the FEs the run needed to reach, to within tol, what it finally
-      returned (the paper's "speed of convergence", Table II);
+    * ``converged_fev`` = the first FE k (1-based) from which the best-so-far
+      stays within tolerance of what the run finally returned: h[k] <= f* +
+      tol, *or* its point within ``xtol_rel`` times the search box's width of
+      x* in every coordinate, whichever comes first (the paper's "speed of
+      convergence", Table II);
     * the run *converged* (``success``) when after that FE it ran at least
-      ``window`` more FEs without bettering f* by more than tol (or a
-      deterministic method such as Newton stopped on its own test).  When it
-      did not, ``converged_fev`` is None.
+      ``window`` more FEs (or a deterministic method such as Newton stopped
+      on its own test).  When it did not, ``converged_fev`` is None.
+
+    The point test is the one that matters for a population method on sNDT:
+    it keeps bettering SF by ~1e-5 relative until the budget ends while the
+    estimate no longer moves.  With ``ftol_rel`` alone 12-56 % of the
+    metaheuristics' Table II runs converged, so most correct matches said
+    ``not_converged``; with both, 50-100 % (docs/results).  The optimizer
+    validation on benchmark functions (known f*) uses the objective test
+    only.
 
     Attributes
     ----------
@@ -198,13 +207,20 @@ class ConvergenceConfig:
         [0, 4]) and far above float noise.
     ftol_rel : float
         Relative tolerance on the objective.
+    xtol_rel : float
+        Tolerance on the estimate, a fraction of the search box's width per
+        coordinate (0 disables the test; unbounded coordinates are not
+        tested).  3e-3 is 1.5 mm and 4.7 mrad in the paper's ±0.25 m, ±45°
+        box: half the 1e-2 rad by which SF's own optimum misses the truth
+        (docs/results), 16-50 times under the success thresholds.
     window : int
-        FEs without significant improvement that confirm convergence: two
-        DNLGSA generations (P = 50), a tenth of the paper's 1000-FE budget.
+        FEs within tolerance that confirm convergence: two DNLGSA
+        generations (P = 50), a tenth of the paper's 1000-FE budget.
     """
 
     ftol_abs: float = 1e-8
     ftol_rel: float = 1e-6
+    xtol_rel: float = 3e-3
     window: int = 100
 
 

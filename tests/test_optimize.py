@@ -101,6 +101,29 @@ def test_convergence_criterion():
     assert convergence(np.array([np.inf, np.inf]), cfg) == (False, None)
 
 
+def test_convergence_by_the_estimate():
+    """A run still bettering f by more than ftol converges once its point stops moving."""
+    cfg = ConvergenceConfig(ftol_abs=1e-9, ftol_rel=0.0, xtol_rel=0.01, window=3)
+    h = np.array([5.0, 4.0, 3.0, 2.9, 2.8, 2.7, 2.6, 2.5])  # f improves at every FE
+    x = [np.array([v, 0.0]) for v in (1.0, 0.5, 0.2, 0.105, 0.102, 0.101, 0.1005, 0.1)]
+    moves = list(zip(range(1, 9), x))
+    width = np.array([1.0, 1.0])
+    assert convergence(h, cfg) == (False, None)                        # f alone: not converged
+    assert convergence(h, cfg, moves=moves, width=width) == (True, 4)  # |x - x*| <= 0.01 from FE 4
+    assert convergence(h, cfg, moves=moves[:7] + [(8, np.array([0.0, 0.0]))],
+                       width=width) == (False, None)                   # moved at the last FE
+    assert convergence(h, cfg, moves=moves, width=np.array([np.inf, np.inf])) == (False, None)
+    off = ConvergenceConfig(ftol_abs=1e-9, ftol_rel=0.0, xtol_rel=0.0, window=3)
+    assert convergence(h, off, moves=moves, width=width) == (False, None)
+
+
+def test_objective_records_each_new_best():
+    obj = Objective(lambda x: float(x[0]), dim=1, max_fev=10)
+    obj.evaluate_batch(np.array([[3.0], [1.0], [2.0], [1.0], [0.5]]))
+    assert [(k, float(x[0])) for k, x in obj.moves] == [(1, 3.0), (2, 1.0), (5, 0.5)]
+    assert obj.best_x[0] == 0.5 and obj.best_f == 0.5
+
+
 # --- every method ----------------------------------------------------------------
 
 
@@ -172,7 +195,8 @@ def test_reaches_optimum_3d(method, fun, opt):
         assert np.linalg.norm(res.x - opt) < 0.05
     if res.success:
         assert 1 <= res.converged_fev <= res.nfev
-        assert res.history[res.converged_fev - 1] <= res.fun + 1e-6 * abs(res.fun) + 1e-8
+        if method != "newton":  # confirmed by a window within tolerance
+            assert res.nfev - res.converged_fev >= ConvergenceConfig().window
     else:
         assert res.converged_fev is None
 

@@ -146,6 +146,14 @@ def make_rng(method: str, seed: int):
     return seed
 
 
+#: Benchmark functions have a known f*: their convergence is judged on the
+#: objective alone (the CEC convention), without ``xtol_rel``'s estimate test.
+OPTIMIZE_CONFIG = dataclasses.replace(
+    DEFAULT.optimize,
+    convergence=dataclasses.replace(DEFAULT.optimize.convergence, xtol_rel=0.0),
+)
+
+
 def run_one(method: str, fn: TestFunction, dim: int, max_fev: int, seed: int, **options):
     """One run; returns the OptimizeResult."""
     bounds = np.array([[fn.low, fn.high]] * dim)
@@ -153,9 +161,9 @@ def run_one(method: str, fn: TestFunction, dim: int, max_fev: int, seed: int, **
     if method == "newton":
         x0 = np.random.default_rng(seed).uniform(fn.low, fn.high, dim)
         return minimize(fn.f, bounds, method="newton", max_fev=max_fev, x0=x0,
-                        derivs=fn.derivs, **options)
+                        derivs=fn.derivs, config=OPTIMIZE_CONFIG, **options)
     return minimize(fn.f, bounds, method=method, max_fev=max_fev, rng=make_rng(method, seed),
-                    x0=x0, batch=fn.batch, **options)
+                    x0=x0, batch=fn.batch, config=OPTIMIZE_CONFIG, **options)
 
 
 def evaluate(methods, seeds: int, settings=SETTINGS, functions=FUNCTIONS, log=print,
@@ -186,7 +194,8 @@ def markdown(rows, seeds: int, title: str) -> str:
     out = [f"## {title}", "",
            f"{seeds} seeds per cell; error = f - f* of the best point returned; success = "
            f"error < {SUCCESS_TOL:g}; conv = median converged_fev over converged runs "
-           "(criterion: `hll.config.ConvergenceConfig`).", ""]
+           "(criterion: `hll.config.ConvergenceConfig`, objective test only: "
+           "`xtol_rel = 0`).", ""]
     for (dim, fev), grp in itertools.groupby(rows, key=lambda r: (r["dim"], r["fev"])):
         out += [f"### {dim}-D, {fev} FEs", "",
                 "| function | method | mean | std | best | success | conv (FEs) |",

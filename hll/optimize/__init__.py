@@ -172,7 +172,8 @@ def minimize(
             message = "stopped by callback"
 
     history = obj.history[:obj.nfev].copy()
-    converged, cfev = convergence(history, cfg_all.convergence, stopped_converged)
+    converged, cfev = convergence(history, cfg_all.convergence, stopped_converged,
+                                  obj.moves, hi - lo)
     return OptimizeResult(
         x=obj.best_x.copy(),
         fun=float(obj.best_f),

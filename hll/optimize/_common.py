@@ -10,7 +10,7 @@ history per FE is recorded in one place.
 from __future__ import annotations
 
 import numbers
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -68,6 +68,7 @@ class Objective:
         self.nfev = 0
         self.nit = 0
         self.history = np.empty(self.max_fev, dtype=np.float64)
+        self.moves: list[tuple[int, np.ndarray]] = []  # (1-based FE, x) of each new best
         self.best_f = np.inf
         self.best_x = np.full(self.dim, np.nan)
 
@@ -79,12 +80,14 @@ class Objective:
     def _record(self, X: np.ndarray, f: np.ndarray) -> None:
         f = np.where(np.isnan(f), np.inf, f)
         n = f.shape[0]
-        run = np.minimum.accumulate(np.concatenate(([self.best_f], f)))[1:]
-        self.history[self.nfev:self.nfev + n] = run
-        j = int(np.argmin(f))
-        if f[j] < self.best_f:
-            self.best_f = float(f[j])
-            self.best_x = np.array(X[j], dtype=np.float64, copy=True)
+        run = np.minimum.accumulate(np.concatenate(([self.best_f], f)))
+        self.history[self.nfev:self.nfev + n] = run[1:]
+        better = np.flatnonzero(f < run[:-1])  # FEs that set a new best-so-far
+        if better.size:
+            for i in better.tolist():
+                self.moves.append((self.nfev + i + 1, np.array(X[i], dtype=np.float64)))
+            self.best_f = float(run[-1])
+            self.best_x = self.moves[-1][1].copy()
         self.nfev += n
 
     def __call__(self, x: np.ndarray) -> float:
@@ -144,7 +147,11 @@ class Objective:
 
 
 def convergence(
-    history: np.ndarray, cfg: ConvergenceConfig, stopped_converged: bool = False
+    history: np.ndarray,
+    cfg: ConvergenceConfig,
+    stopped_converged: bool = False,
+    moves: Sequence[tuple[int, np.ndarray]] | None = None,
+    width: np.ndarray | None = None,
 ) -> tuple[bool, int | None]:
     """Apply the convergence criterion (see :class:`hll.config.ConvergenceConfig`).
 
@@ -157,12 +164,20 @@ def convergence(
     stopped_converged : bool
         The method stopped on its own convergence test (Newton); then no
         confirmation window is required.
+    moves : sequence of (int, (D,) ndarray), optional
+        The 1-based FE and point of every new best-so-far, in order
+        (``Objective.moves``); with ``width``, enables the estimate test.
+    width : (D,) ndarray, optional
+        Width of the search box per coordinate; infinite coordinates are
+        not tested.
 
     Returns
     -------
     converged : bool
     converged_fev : int or None
-        1-based FE at which the final best was reached to within tol.
+        1-based FE from which the best-so-far stayed within tolerance of
+        the final best: its value (``ftol``) or its point (``xtol_rel``),
+        whichever came first.
     """
     n = history.shape[0]
     if n == 0 or not np.isfinite(history[-1]):
@@ -170,6 +185,14 @@ def convergence(
     f_final = float(history[-1])
     tol = max(cfg.ftol_abs, cfg.ftol_rel * abs(f_final))
     k = int(np.argmax(history <= f_final + tol)) + 1
+    if moves and width is not None and cfg.xtol_rel > 0:
+        xtol = cfg.xtol_rel * np.asarray(width, dtype=np.float64)
+        tested = np.isfinite(xtol)
+        if tested.any():
+            fevs = [m[0] for m in moves]
+            pts = np.array([m[1] for m in moves])[:, tested]
+            far = np.flatnonzero(np.any(np.abs(pts - pts[-1]) > xtol[tested], axis=1))
+            k = min(k, fevs[far[-1] + 1] if far.size else fevs[0])
     converged = stopped_converged or (n - k >= cfg.window)
     return converged, (k if converged else None)
 
