@@ -37,8 +37,9 @@ def _print_localization(loc, as_json: bool) -> None:
         print(f"dx       {loc.z[0] * 100:+8.2f} cm   (±{sd[0] * 100:.2f})")
         print(f"dy       {loc.z[1] * 100:+8.2f} cm   (±{sd[1] * 100:.2f})")
         print(f"phi      {np.degrees(loc.z[2]):+8.2f} deg  (±{np.degrees(sd[2]):.2f})")
+    conv = f" (converged at FE {loc.converged_fev})" if loc.converged_fev else ""
     print(
-        f"method   {loc.method}, {loc.nfev} FEs, {loc.n_reference} reference / "
+        f"method   {loc.method}, {loc.nfev} FEs{conv}, {loc.n_reference} reference / "
         f"{loc.n_current} current points, {loc.n_cells} cells, {backend()} kernels"
     )
 

@@ -190,6 +190,7 @@ class ConvergenceConfig:
     * the run *converged* (``success``) when after that FE it ran at least
       ``window`` more FEs (or a deterministic method such as Newton stopped
       on its own test).  When it did not, ``converged_fev`` is None.
+      Newton, whose box only bounds its steps, has the objective test only.
 
     The point test is the one that matters for a population method on sNDT:
     it keeps bettering SF by ~1e-5 relative until the budget ends while the

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hll.config import ConvergenceConfig
+from hll.config import DEFAULT, ConvergenceConfig
 from hll.optimize import METHODS, minimize
 from hll.optimize._common import BudgetExhausted, Objective, RandomSource, convergence
 
@@ -115,6 +117,21 @@ def test_convergence_by_the_estimate():
     assert convergence(h, cfg, moves=moves, width=np.array([np.inf, np.inf])) == (False, None)
     off = ConvergenceConfig(ftol_abs=1e-9, ftol_rel=0.0, xtol_rel=0.0, window=3)
     assert convergence(h, off, moves=moves, width=width) == (False, None)
+
+
+def test_estimate_test_is_for_population_methods_only():
+    """xtol_rel changes a population method's converged_fev, never Newton's."""
+    f = lambda x: float(np.sum((x - 0.3) ** 2))  # noqa: E731
+    derivs = lambda x: (f(x), 2.0 * (x - 0.3), 2.0 * np.eye(2))  # noqa: E731
+    box = [[-1.0, 1.0]] * 2
+    off = replace(DEFAULT.optimize, convergence=replace(DEFAULT.optimize.convergence,
+                                                        xtol_rel=0.0))
+    a = minimize(f, box, method="newton", x0=np.zeros(2), derivs=derivs)
+    b = minimize(f, box, method="newton", x0=np.zeros(2), derivs=derivs, config=off)
+    assert a.converged_fev == b.converged_fev
+    c = minimize(f, box, method="dnlgsa", rng=3, max_fev=1000)
+    d = minimize(f, box, method="dnlgsa", rng=3, max_fev=1000, config=off)
+    assert c.converged_fev is not None and c.converged_fev < (d.converged_fev or np.inf)
 
 
 def test_objective_records_each_new_best():

@@ -172,8 +172,11 @@ def minimize(
             message = "stopped by callback"
 
     history = obj.history[:obj.nfev].copy()
+    # the estimate test is relative to the searched box; Newton's box only bounds
+    # its steps and it stops on its own step test, so it keeps the objective test
+    moves = None if method == "newton" else obj.moves
     converged, cfev = convergence(history, cfg_all.convergence, stopped_converged,
-                                  obj.moves, hi - lo)
+                                  moves, hi - lo)
     return OptimizeResult(
         x=obj.best_x.copy(),
         fun=float(obj.best_f),
