@@ -31,6 +31,13 @@ extraction found legs in both scans, *translation ok* and *rotation ok* the
 rate of each half of the test on those pairs, and the median errors are over
 those pairs too.  ``legs`` is the fraction of pairs with legs in both scans.
 
+*Static protocol* (``--protocols static``, on by default): the static
+triples of :mod:`hll.experiments.extraction` (two sweeps of one frozen
+posture, true z = 0, and a third after the person moved on, for SCE; same
+simulator stream and seed) are matched with each variant too, the leg
+centres included (:func:`static_triples`, :func:`evaluate_static`): a mode
+that helps moving pairs must not break what the paper's sNDT gets right.
+
 ``python -m hll.experiments.matching --pairs 100 --out docs/matching.md``;
 ``--variants`` adds rows for the variants of :data:`VARIANTS` (grid, RANSAC,
 point placement, symmetric matching, the leg centres'
@@ -40,6 +47,7 @@ closed-form registration of ``MatchConfig.centres``).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 import time
@@ -49,6 +57,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from hll.config import DEFAULT, Config
+from hll.experiments import extraction as _extraction
 from hll.match import match_points
 from hll.pipeline import extract_legs, leg_centres, leg_points
 from hll.scan import Scan
@@ -59,6 +68,9 @@ THRESH = np.array([0.075, 0.075, 0.075])
 #: paper's Experiments 1, 2 and 5 (§VI-A).
 BOXES = ((0.05, 9.0), (0.10, 18.0), (0.25, 45.0))
 EXTRACTIONS = ("efblr", "oracle")
+#: ``--protocols``: the displaced pairs (:func:`make_pairs`) and the static
+#: triples of the extraction experiment (:func:`static_triples`).
+PROTOCOLS = ("moving", "static")
 #: Where a displaced leg centre may be: range (m) from the sensor, bearing (rad).
 LEG_RANGE = (0.20, 0.65)
 LEG_BEARING = math.radians(70.0)
@@ -235,6 +247,94 @@ def evaluate(
     return out
 
 
+@dataclass
+class StaticTriple:
+    """One static triple of :mod:`hll.experiments.extraction` (true z = 0), extracted."""
+
+    env: str
+    ref: Scan
+    cur: Scan
+    ref_legs: object  # hll.pipeline.LegExtraction of ref (SCE against cur, motion scan)
+    cur_legs: object
+
+
+@contextlib.contextmanager
+def _recording_extract_legs(calls: list):
+    """Record every ``extract_legs`` call :mod:`hll.experiments.extraction` makes."""
+    real = _extraction.extract_legs
+
+    def recording(a, b, *args, **kwargs):
+        res = real(a, b, *args, **kwargs)
+        calls.append((a, b, kwargs.get("motion"), res))
+        return res
+
+    _extraction.extract_legs = recording
+    try:
+        yield calls
+    finally:
+        _extraction.extract_legs = real
+
+
+def static_triples(env: str, n: int, seed: int, config: Config = DEFAULT) -> List[StaticTriple]:
+    """The ``n`` static triples of ``python -m hll.experiments.extraction`` in ``env``.
+
+    The extraction experiment interleaves a walking pair and a static triple
+    per step on one simulator stream; rather than copying its loop, its
+    :func:`hll.experiments.extraction.evaluate_env` is run with no methods
+    while its ``extract_legs`` calls are recorded, and the static ones (those
+    given the third, ``motion`` sweep) are kept: the same sweeps and the same
+    extractions as there, for the same ``seed`` and ``config``.
+
+    Parameters
+    ----------
+    env : str
+        A built-in environment.
+    n : int
+        Triples (the extraction experiment's ``--pairs``).
+    seed : int
+        The extraction experiment's ``--seed``.
+    config : Config
+        Parameters (simulator and extraction).
+
+    Returns
+    -------
+    list of StaticTriple
+    """
+    with _recording_extract_legs([]) as calls:
+        _extraction.evaluate_env(env, n, seed, (), config)
+    return [StaticTriple(env, a, b, ra, rb)
+            for a, b, motion, (ra, rb) in calls if motion is not None]  # fmt: skip
+
+
+def evaluate_static(
+    triples: Sequence[StaticTriple],
+    methods: Sequence[str],
+    config: Config = DEFAULT,
+    seed: int = 0,
+) -> Dict[Tuple[str, str], np.ndarray]:
+    """Errors (n, 3) from z = 0 per ("efblr", method); NaN rows where legs were missing.
+
+    Matched as the extraction experiment does (its per-triple seed,
+    ``seed + k``), with the targets' leg centres passed on, so that
+    ``config.match.centres`` acts.
+    """
+    out: Dict[Tuple[str, str], np.ndarray] = {}
+    for m in methods:
+        errs = []
+        for k, t in enumerate(triples):
+            er, ec = t.ref_legs, t.cur_legs
+            if er.target is None or ec.target is None:
+                errs.append(np.full(3, np.nan))
+                continue
+            cr = leg_centres(t.ref, er.target.segments, config)
+            cc = leg_centres(t.cur, ec.target.segments, config)
+            loc = match_points(er.points, ec.points, method=m, seed=seed + k, config=config,
+                               ref_centres=cr, cur_centres=cc)  # fmt: skip
+            errs.append(_error(loc.z, np.zeros(3)))
+        out[("efblr", m)] = np.array(errs).reshape(-1, 3)
+    return out
+
+
 def summarise(e: np.ndarray) -> Dict[str, float]:
     """Success figures of an error array (NaN rows: no legs; inf rows: no estimate)."""
     legs = ~np.any(np.isnan(e), axis=1)
@@ -266,7 +366,9 @@ def _med(s: Dict[str, float]) -> str:
     return f"{1000 * s['med_dx']:.0f}, {1000 * s['med_dy']:.0f}, {1000 * s['med_phi']:.0f}"
 
 
-def _box_name(box: Tuple[float, float]) -> str:
+def _box_name(box) -> str:
+    if box == STATIC:
+        return "static (z = 0)"
     return f"±{box[0]:.2f} m / ±{box[1]:g}°"
 
 
@@ -342,6 +444,10 @@ VARIANTS: Dict[str, Tuple[str, Callable[[Config], Config]]] = {
 }
 
 
+#: The key of the static protocol's results in place of a box (:func:`run`).
+STATIC = "static"
+
+
 def run(
     envs: Sequence[str],
     boxes: Sequence[Tuple[float, float]],
@@ -351,13 +457,27 @@ def run(
     variants: Sequence[str],
     extractions: Sequence[str] = EXTRACTIONS,
     config: Config = DEFAULT,
-) -> Dict[str, Dict[Tuple[str, Tuple[float, float]], Dict[Tuple[str, str], np.ndarray]]]:
-    """Errors by variant, (environment, box), (extraction, method)."""
-    data = {(e, b): make_pairs(e, pairs, b, seed, config) for e in envs for b in boxes}
+    protocols: Sequence[str] = ("moving",),
+) -> Dict[str, Dict[Tuple[str, object], Dict[Tuple[str, str], np.ndarray]]]:
+    """Errors by variant, (environment, box), (extraction, method).
+
+    With ``"static"`` in ``protocols``, each variant also has the key
+    (environment, :data:`STATIC`): ``pairs`` static triples per environment
+    (:func:`static_triples`, the extraction experiment's stream for ``seed``),
+    EFBLR extraction only.
+    """
+    data = {}
+    if "moving" in protocols:
+        data = {(e, b): make_pairs(e, pairs, b, seed, config) for e in envs for b in boxes}
+    static = {}
+    if STATIC in protocols:
+        static = {e: static_triples(e, pairs, seed, config) for e in envs}
     out: Dict[str, Dict] = {}
     for v in variants:
         cfg = VARIANTS[v][1](config)
         out[v] = {k: evaluate(p, methods, cfg, seed, extractions) for k, p in data.items()}
+        for e, t in static.items():
+            out[v][(e, STATIC)] = evaluate_static(t, methods, cfg, seed)
     return out
 
 
@@ -369,33 +489,61 @@ def pooled(res: Dict[Tuple[str, Tuple[float, float]], Dict[Tuple[str, str], np.n
 
 
 def report(results, envs, boxes, methods, extractions, header: str) -> str:
-    """The Markdown report: per-environment tables of ``default``, then the variants."""
+    """The Markdown report: per-environment tables of ``default``, then the variants.
+
+    Static-protocol results (key :data:`STATIC`) get their own tables: per
+    environment for ``default``, pooled for every variant.
+    """
     lines = [header, ""]
-    if "default" in results:
+    first = next(iter(results.values()), {})
+    moving = any(b != STATIC for _, b in first)
+    static = any(b == STATIC for _, b in first)
+    if "default" in results and moving:
         lines += ["### Defaults, per environment", "", HEADER]
         for env in envs:
             for box in boxes:
                 lines += table_rows(env, box, results["default"][(env, box)])
         lines.append("")
-    lines += [
-        "### Variants, all environments pooled (given legs; translation ok; rotation ok; "
-        "median phi error [mrad])",
-        "",
+    cols = (
         "| variant | what | box | extraction | method | given legs | translation ok "
         "| rotation ok | median dx, dy, phi | p90 phi |",
         "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for v, res in results.items():
-        for box in boxes:
-            for ex in extractions:
-                for m in methods:
-                    s = pooled(res, box, ex, m)
-                    lines.append(
-                        f"| {v} | {VARIANTS[v][0]} | {_box_name(box)} | {ex} | {m} | "
-                        f"**{_pct(s['given_legs'])}** | {_pct(s['trans_ok'])} | "
-                        f"{_pct(s['rot_ok'])} | {_med(s)} | {1000 * s['p90_phi']:.0f} |"
-                    )
-    return "\n".join(lines)
+    )
+    if moving:
+        lines += [
+            "### Variants, all environments pooled (given legs; translation ok; rotation ok; "
+            "median phi error [mrad])",
+            "",
+            *cols,
+        ]
+        for v, res in results.items():
+            for box in boxes:
+                lines += _pooled_rows(v, res, box, extractions, methods)
+        lines.append("")
+    if static:
+        if "default" in results:
+            lines += ["### Static protocol (z = 0), defaults, per environment", "", HEADER]
+            for env in envs:
+                lines += table_rows(env, STATIC, results["default"][(env, STATIC)])
+            lines.append("")
+        lines += ["### Static protocol (z = 0), all environments pooled", "", *cols]
+        for v, res in results.items():
+            lines += _pooled_rows(v, res, STATIC, ("efblr",), methods)
+        lines.append("")
+    return "\n".join(lines).rstrip("\n")
+
+
+def _pooled_rows(v, res, box, extractions, methods) -> List[str]:
+    rows = []
+    for ex in extractions:
+        for m in methods:
+            s = pooled(res, box, ex, m)
+            rows.append(
+                f"| {v} | {VARIANTS[v][0]} | {_box_name(box)} | {ex} | {m} | "
+                f"**{_pct(s['given_legs'])}** | {_pct(s['trans_ok'])} | "
+                f"{_pct(s['rot_ok'])} | {_med(s)} | {1000 * s['p90_phi']:.0f} |"
+            )
+    return rows
 
 
 def _parse_box(text: str) -> Tuple[float, float]:
@@ -414,11 +562,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--methods", nargs="+", default=["newton", "cednlgsa"])
     ap.add_argument("--extractions", nargs="+", default=list(EXTRACTIONS), choices=EXTRACTIONS)
     ap.add_argument("--variants", nargs="+", default=["default"], choices=sorted(VARIANTS))
+    ap.add_argument("--protocols", nargs="+", default=list(PROTOCOLS), choices=PROTOCOLS,
+                    help="moving pairs and/or the extraction experiment's static triples "
+                    "(--pairs of them per environment)")  # fmt: skip
     ap.add_argument("--out", help="also write the report to this Markdown file")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     res = run(args.envs, args.boxes, args.pairs, args.seed, args.methods, args.variants,
-              args.extractions)  # fmt: skip
+              args.extractions, protocols=args.protocols)  # fmt: skip
     cmd = "python -m hll.experiments.matching " + " ".join(sys.argv[1:] if argv is None else argv)
     head = f"`{cmd.strip()}` ({time.perf_counter() - t0:.0f} s)"
     rep = report(res, args.envs, args.boxes, args.methods, args.extractions, head)
