@@ -141,6 +141,8 @@ class MatchConfig:
         ``"best"``: the method as usual, then the centres' z instead when
         its SF is lower.  ``"fit"``: the method as usual, then the centres'
         z instead when the method's fit is poor (``centres_fit``).
+        ``"symfit"``: as ``"fit"``, judged on both scans' fields
+        (``hll.match.symmetric_fit`` below ``centres_symfit``).
         Measured as above.
     occlusion_margin : float
         A leg arc's end is hidden when the reading just beyond it is nearer
@@ -161,6 +163,13 @@ class MatchConfig:
         simulator static pairs reach 0.91-1.01 (10th-90th percentile),
         moving pairs with ±18° 0.60-1.00; 0.95 cost the static protocol
         2 points, 0.90 none (docs/matching.md).
+    centres_symfit : float
+        ``centres = "symfit"``: the method's answer stands when the mean of
+        its forward and backward fit ratios (``hll.match.symmetric_fit``:
+        current points on the reference field at z, reference points on a
+        field of the current ones at z⁻¹, each per point over the field's
+        own points at z = 0) reaches this; below, the centres' z is taken.
+        Chosen on the seed-1 screening run (docs/matching.md).
     """
 
     max_fev: int = 1000
@@ -173,6 +182,7 @@ class MatchConfig:
     narrow_arc: float = 2.0
     centres_tol: float = 0.03
     centres_fit: float = 0.90
+    centres_symfit: float = 0.93
 
 
 @dataclass(frozen=True)

@@ -146,7 +146,51 @@ def _symmetric(forward: SNDTObjective, back_grid: NDTGrid, ref_points: np.ndarra
 
 
 #: Values of ``MatchConfig.centres``.
-CENTRE_MODES = ("off", "closed", "seed", "best", "fit")
+CENTRE_MODES = ("off", "closed", "seed", "best", "fit", "symfit")
+
+
+def _own_fit(grid: NDTGrid, points: np.ndarray) -> float:
+    """SF per point of a grid's own RANSAC/GD inliers at z = 0: a perfect fit (< 0)."""
+    inl = points[grid.inliers]
+    return grid.objective(inl).fun(np.zeros(3)) / max(len(inl), 1)
+
+
+def symmetric_fit(grid: NDTGrid, ref: np.ndarray, cur: np.ndarray, z, config: Config) -> float:
+    """How well z fits both scans: the mean of the forward and backward fit ratios.
+
+    Forward: SF of the (adopted) current points on the reference field at
+    z, per point, over the reference inliers' own SF per point at z = 0.
+    Backward: the same with the scans' roles swapped, the reference
+    inliers on a field of the current points at z⁻¹.  1 is a perfect fit
+    both ways (two sweeps of a frozen posture come close); a rigid motion
+    that changed what the cone sees of the legs falls short in at least
+    one direction, even where sNDT found a good one-way fit by sliding the
+    arcs along themselves.  Without a backward field (no current cell) the
+    forward ratio alone.
+
+    Parameters
+    ----------
+    grid : NDTGrid
+        The reference field (built from ``ref``).
+    ref, cur : (N, 2), (M, 2) ndarray
+        Reference points, adopted current points.
+    z : (3,) array_like
+        The estimate to score.
+    config : Config
+
+    Returns
+    -------
+    float
+    """
+    z = np.asarray(z, dtype=np.float64)
+    inl = ref[grid.inliers]
+    fwd = (grid.objective(cur).fun(z) / max(len(cur), 1)) / _own_fit(grid, ref)
+    back_grid = NDTGrid(cur, config.ndt)
+    if back_grid.n_cells == 0:
+        return float(fwd)
+    back = back_grid.objective(inl).fun(inverse_z(z)) / max(len(inl), 1)
+    back /= _own_fit(back_grid, cur)
+    return float(0.5 * (fwd + back))
 
 
 def register_centres(ref_centres, cur_centres) -> np.ndarray:
@@ -206,7 +250,9 @@ def match_points(
     kept instead of the method's answer when its SF is lower (``"best"``),
     or when the method's fit is poor (``"fit"``: per current point, SF at
     its answer below ``centres_fit`` times the reference's own per-point
-    SF at z = 0); only when the two leg separations agree within ``centres_tol``.
+    SF at z = 0), or when its fit of both scans is poor (``"symfit"``:
+    :func:`symmetric_fit` below ``centres_symfit``); only when the two leg
+    separations agree within ``centres_tol``.
 
     Parameters
     ----------
@@ -354,6 +400,11 @@ def match_points(
             fc = objective.fun(zc)
             out.z, out.fun = zc, fc
             out.message = "closed-form registration of the leg centres (the method's fit is poor)"
+            success = True
+    if zc is not None and mode == "symfit" and out.fun != 0.0 and np.all(np.isfinite(out.z)):
+        if symmetric_fit(grid, ref, cur, out.z, cfg) < cfg.match.centres_symfit:
+            out.z, out.fun = zc, objective.fun(zc)
+            out.message = "closed-form registration of the leg centres (poor fit both ways)"
             success = True
     if out.fun == 0.0:
         out.status = "no_overlap"

@@ -437,6 +437,26 @@ VARIANTS: Dict[str, Tuple[str, Callable[[Config], Config]]] = {
         "centres_fit with centres_fit = 0.95",
         _match(centres="fit", centres_fit=0.95),
     ),
+    "centres_fit0.98": (
+        "centres_fit with centres_fit = 0.98",
+        _match(centres="fit", centres_fit=0.98),
+    ),
+    "centres_symfit": (
+        "the method, or the centres' z if its fit of both scans is poor (centres_symfit 0.93)",
+        _match(centres="symfit"),
+    ),
+    "centres_symfit0.90": (
+        "centres_symfit with centres_symfit = 0.90",
+        _match(centres="symfit", centres_symfit=0.90),
+    ),
+    "centres_symfit0.96": (
+        "centres_symfit with centres_symfit = 0.96",
+        _match(centres="symfit", centres_symfit=0.96),
+    ),
+    "centres_symfit_tol0.02": (
+        "centres_symfit with centres_tol = 0.02",
+        _match(centres="symfit", centres_tol=0.02),
+    ),
     "circle+symmetric": (
         "leg-circle points and both fields",
         _match(point_placement="circle", symmetric=True),
