@@ -478,20 +478,22 @@ def run(
     extractions: Sequence[str] = EXTRACTIONS,
     config: Config = DEFAULT,
     protocols: Sequence[str] = ("moving",),
+    triples: Optional[int] = None,
 ) -> Dict[str, Dict[Tuple[str, object], Dict[Tuple[str, str], np.ndarray]]]:
     """Errors by variant, (environment, box), (extraction, method).
 
     With ``"static"`` in ``protocols``, each variant also has the key
-    (environment, :data:`STATIC`): ``pairs`` static triples per environment
-    (:func:`static_triples`, the extraction experiment's stream for ``seed``),
-    EFBLR extraction only.
+    (environment, :data:`STATIC`): ``triples`` (default ``pairs``) static
+    triples per environment (:func:`static_triples`, the extraction
+    experiment's stream for ``seed``), EFBLR extraction only.
     """
     data = {}
     if "moving" in protocols:
         data = {(e, b): make_pairs(e, pairs, b, seed, config) for e in envs for b in boxes}
     static = {}
     if STATIC in protocols:
-        static = {e: static_triples(e, pairs, seed, config) for e in envs}
+        n_static = pairs if triples is None else triples
+        static = {e: static_triples(e, n_static, seed, config) for e in envs}
     out: Dict[str, Dict] = {}
     for v in variants:
         cfg = VARIANTS[v][1](config)
@@ -584,12 +586,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--variants", nargs="+", default=["default"], choices=sorted(VARIANTS))
     ap.add_argument("--protocols", nargs="+", default=list(PROTOCOLS), choices=PROTOCOLS,
                     help="moving pairs and/or the extraction experiment's static triples "
-                    "(--pairs of them per environment)")  # fmt: skip
+                    "(--triples of them per environment)")  # fmt: skip
+    ap.add_argument("--triples", type=int, default=None,
+                    help="static triples per environment (default: --pairs)")  # fmt: skip
     ap.add_argument("--out", help="also write the report to this Markdown file")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     res = run(args.envs, args.boxes, args.pairs, args.seed, args.methods, args.variants,
-              args.extractions, protocols=args.protocols)  # fmt: skip
+              args.extractions, protocols=args.protocols, triples=args.triples)  # fmt: skip
     cmd = "python -m hll.experiments.matching " + " ".join(sys.argv[1:] if argv is None else argv)
     head = f"`{cmd.strip()}` ({time.perf_counter() - t0:.0f} s)"
     rep = report(res, args.envs, args.boxes, args.methods, args.extractions, head)
