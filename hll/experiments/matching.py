@@ -71,6 +71,8 @@ EXTRACTIONS = ("efblr", "oracle")
 #: ``--protocols``: the displaced pairs (:func:`make_pairs`) and the static
 #: triples of the extraction experiment (:func:`static_triples`).
 PROTOCOLS = ("moving", "static")
+#: The key of the static protocol's results in place of a box (:func:`run`).
+STATIC = "static"
 #: Where a displaced leg centre may be: range (m) from the sensor, bearing (rad).
 LEG_RANGE = (0.20, 0.65)
 LEG_BEARING = math.radians(70.0)
@@ -358,8 +360,8 @@ def summarise(e: np.ndarray) -> Dict[str, float]:
     }
 
 
-def _pct(v: float) -> str:
-    return f"{100 * v:.0f} %"
+def _pct(v: float, digits: int = 0) -> str:
+    return f"{100 * v:.{digits}f} %"
 
 
 def _med(s: Dict[str, float]) -> str:
@@ -380,14 +382,16 @@ HEADER = (
 
 
 def table_rows(env: str, box, res: Dict[Tuple[str, str], np.ndarray]) -> List[str]:
-    """Markdown rows of one (environment, box)."""
+    """Markdown rows of one (environment, box); static rows with one decimal."""
+    d = 1 if box == STATIC else 0
     lines = []
     for (ex, m), e in res.items():
         s = summarise(e)
         lines.append(
-            f"| {env} | {_box_name(box)} | {ex} | {m} | {_pct(s['legs'])} | "
-            f"**{_pct(s['given_legs'])}** | {_pct(s['trans_ok'])} | {_pct(s['rot_ok'])} | "
-            f"{_pct(s['success'])} | {_med(s)} | {1000 * s['p90_phi']:.0f} |"
+            f"| {env} | {_box_name(box)} | {ex} | {m} | {_pct(s['legs'], d)} | "
+            f"**{_pct(s['given_legs'], d)}** | {_pct(s['trans_ok'], d)} | "
+            f"{_pct(s['rot_ok'], d)} | {_pct(s['success'], d)} | {_med(s)} | "
+            f"{1000 * s['p90_phi']:.0f} |"
         )
     return lines
 
@@ -462,10 +466,6 @@ VARIANTS: Dict[str, Tuple[str, Callable[[Config], Config]]] = {
         _match(point_placement="circle", symmetric=True),
     ),
 }
-
-
-#: The key of the static protocol's results in place of a box (:func:`run`).
-STATIC = "static"
 
 
 def run(
@@ -556,14 +556,15 @@ def report(results, envs, boxes, methods, extractions, header: str) -> str:
 
 
 def _pooled_rows(v, res, box, extractions, methods) -> List[str]:
+    d = 1 if box == STATIC else 0
     rows = []
     for ex in extractions:
         for m in methods:
             s = pooled(res, box, ex, m)
             rows.append(
                 f"| {v} | {VARIANTS[v][0]} | {_box_name(box)} | {ex} | {m} | "
-                f"**{_pct(s['given_legs'])}** | {_pct(s['trans_ok'])} | "
-                f"{_pct(s['rot_ok'])} | {_med(s)} | {1000 * s['p90_phi']:.0f} |"
+                f"**{_pct(s['given_legs'], d)}** | {_pct(s['trans_ok'], d)} | "
+                f"{_pct(s['rot_ok'], d)} | {_med(s)} | {1000 * s['p90_phi']:.0f} |"
             )
     return rows
 
