@@ -169,7 +169,9 @@ class MatchConfig:
         current points on the reference field at z, reference points on a
         field of the current ones at z⁻¹, each per point over the field's
         own points at z = 0) reaches this; below, the centres' z is taken.
-        Chosen on the seed-1 screening run (docs/matching.md).
+        Chosen on the seed-1 screening run: 0.90 / 0.93 / 0.96 keep the
+        static protocol at 99.4 / 98.8 / 96.6 % (CEDNLGSA, EFBLR) and give
+        82 / 87 / 89 % at ±18° (docs/matching.md, with the 100-pair runs).
     """
 
     max_fev: int = 1000
