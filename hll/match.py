@@ -372,6 +372,10 @@ def match_points(
         fun, batch = objective.fun, objective.batch
         if cfg.match.symmetric:
             fun, batch = _symmetric(objective, NDTGrid(cur, cfg.ndt), ref[grid.inliers])
+        if rng is None and method == "cednlgsa":
+            from hll.chaos import FOChSRandom  # deferred, as in hll.optimize
+
+            rng = FOChSRandom(seed=seed, config=cfg.chaos)  # the config's chaotic system
         res = minimize(
             fun,
             box,

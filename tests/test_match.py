@@ -147,3 +147,20 @@ def test_symmetric_matching_recovers_a_rigid_motion_and_reports_forward_sf(leg_c
     grid = NDTGrid(leg_cloud, DEFAULT.ndt)
     assert a.fun == pytest.approx(grid.objective(cur[ransac_gf(cur, DEFAULT.ndt)]).fun(a.z))
     assert a.fun < 0 and b.fun < 0
+
+
+def test_cednlgsa_seed_uses_the_configs_chaotic_system(leg_cloud):
+    """A seed builds FOChSRandom from ``config.chaos``, as an explicit generator would."""
+    from dataclasses import replace
+
+    from hll.chaos import FOChSRandom
+    from hll.config import DEFAULT
+
+    cfg = replace(DEFAULT, chaos=replace(DEFAULT.chaos, eta=1, transient=2000))
+    cur = leg_cloud + 0.01
+    a = match_points(leg_cloud, cur, method="cednlgsa", seed=3, config=cfg, max_fev=200)
+    b = match_points(leg_cloud, cur, method="cednlgsa", config=cfg, max_fev=200,
+                     rng=FOChSRandom(seed=3, config=cfg.chaos))
+    c = match_points(leg_cloud, cur, method="cednlgsa", seed=3, max_fev=200)
+    np.testing.assert_array_equal(a.z, b.z)
+    assert not np.array_equal(a.z, c.z)
