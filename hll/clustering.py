@@ -110,6 +110,37 @@ def static_cluster_elimination(
     return moving_ref, moving_cur, doublets
 
 
+def still_readings(scan: Scan, other: Scan, radius: float) -> np.ndarray:
+    """Per-reading SCE: which readings of ``scan`` did not move since ``other``.
+
+    A valid reading is *still* when ``other`` has an echo point within
+    ``radius`` of it: the same surface seen again at nearly the same place.
+    Every other reading moved, or was hidden in ``other`` behind something
+    nearer (a leg that has since moved on); both count as not still, so
+    that a walker who stepped in front of a wall keeps all of their
+    readings.
+
+    Parameters
+    ----------
+    scan, other : Scan
+        The two sweeps, from one robot pose.
+    radius : float
+        Largest distance (m) to a point of ``other`` for a still reading.
+
+    Returns
+    -------
+    (N,) bool ndarray
+        True for still readings; False for the others and for readings
+        without echo.
+    """
+    out = np.zeros(len(scan), dtype=bool)
+    pts, opts = scan.points(), other.points()
+    if len(pts) and len(opts):
+        d = np.linalg.norm(pts[:, None, :] - opts[None, :, :], axis=2).min(axis=1)
+        out[scan.valid] = d <= radius
+    return out
+
+
 def moving_readings(scan: Scan, clusters: Clusters, moving: np.ndarray) -> Scan:
     """The *refined* scan: readings of moving clusters kept, all others NaN."""
     keep = np.isin(clusters.labels, np.flatnonzero(moving))

@@ -416,6 +416,27 @@ class ClusterConfig:
         whose other leg moved (:func:`hll.legs.find_stance_patterns`).  Our
         addition to the paper's SCE; 0 disables it.  Two legs' centroids are
         at most about stp(F) + wid = 0.6 m apart.
+    split_radius : float
+        Per-reading SCE for moving clusters that gave EFBLR no pattern.  A
+        walker beside a wall or a box, with no range jump between them, is
+        one cluster, which moved (its centroid shifted), and EFBLR sees one
+        segment too wide for any pattern.  A reading with a point of the
+        other sweep within this radius (m) is still
+        (:func:`hll.clustering.still_readings`); the cluster's still
+        readings are dropped and EFBLR searched again on the rest
+        (``hll.pipeline``), whose new patterns join the others.  0.03 m
+        (a sonar's jitter is about 1 cm; 0.02 and 0.05 gave the same):
+        per-scan detection at 2° 93.4 -> 95.0 %, point recall 88.6 -> 89.8 %
+        (seed 2: 93.7 -> 96.0 %, 89.4 -> 91.3 %), at 3° 90.8 -> 91.1 %
+        (seed 2: 93.0 -> 93.5 %), point precision unchanged within 0.1
+        point; the follow loop unchanged (``docs/extraction.md``).  Letting
+        it split clusters that did give a pattern cost 2 points of recall
+        at 3° (the standing leg, still, was cut from a legs-together blob),
+        and counting readings hidden in the other sweep (behind a nearer
+        reading at their bearing) as still kept only 0.6 of the 1.6 points
+        at 2° (the legs of a walker walking away are hidden behind where
+        they were).  Our addition; 0
+        disables it.
     """
 
     eps: float = 0.05
@@ -423,6 +444,7 @@ class ClusterConfig:
     min_samples: int = 3
     rd_th: float = 0.03
     stance_radius: float = 0.5
+    split_radius: float = 0.03
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from hll.clustering import (
     moving_readings,
     stance_candidates,
     static_cluster_elimination,
+    still_readings,
 )
 from hll.config import DEFAULT, Config, LegConfig
 from hll.legs import (
@@ -51,6 +52,10 @@ class LegExtraction:
         Static clusters offered back to EFBLR as a possible standing leg
         (:func:`hll.clustering.stance_candidates`); their readings are not
         in ``refined``.
+    split : (N,) bool ndarray
+        Still readings of moving clusters that gave no pattern, dropped by
+        the per-reading SCE before EFBLR's second search
+        (``ClusterConfig.split_radius``); all False without it.
     """
 
     scan: Scan
@@ -62,6 +67,7 @@ class LegExtraction:
     points: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     config_legs: LegConfig = field(default_factory=LegConfig, repr=False)
     stance: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    split: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     @property
     def pattern(self) -> Optional[str]:
@@ -210,8 +216,54 @@ def leg_centres(scan: Scan, segments, config: Optional[Config] = None) -> np.nda
     return np.array(out, dtype=np.float64).reshape(-1, 2)
 
 
+def _split_patterns(
+    refined: Scan, cl: Clusters, moving: np.ndarray, still: np.ndarray, patterns, config: Config
+) -> Tuple[List[LegPattern], np.ndarray]:
+    """EFBLR on the moved readings of moving clusters that gave no pattern.
+
+    A walker beside a wall or a box, with no range jump between them, is
+    one DBSCAN cluster, which moved (SCE keeps it), and EFBLR sees one
+    segment too wide for any leg pattern.  Such a cluster (no reading in
+    ``patterns``, at least ``min_samples`` still and moved readings each)
+    is split by the per-reading SCE (``still``,
+    :func:`hll.clustering.still_readings`): its still readings are dropped
+    from the refined scan and EFBLR searched again.
+
+    Returns
+    -------
+    patterns : list of LegPattern
+        The new patterns on the split clusters' moved readings.
+    split : (N,) bool ndarray
+        The still readings dropped.
+    """
+    n = config.cluster.min_samples
+    used = np.zeros(len(refined), dtype=bool)
+    for p in patterns:
+        used[p.indices] = True
+    drop = np.zeros(len(refined), dtype=bool)
+    for k in np.flatnonzero(moving):
+        member = cl.labels == k
+        if used[member].any():
+            continue
+        st = member & still
+        if st.sum() >= n and (member & ~still).sum() >= n:
+            drop |= st
+    if not drop.any():
+        return [], drop
+    moved = Scan(refined.bearings, np.where(drop, np.nan, refined.ranges), refined.timestamp)
+    found = find_leg_patterns(moved, config.legs, moving=True)
+    keep = np.isin(cl.labels, np.flatnonzero(moving)) & ~used & ~drop
+    return [p for p in found if keep[p.indices].all()], drop
+
+
 def _finish(
-    scan: Scan, cl: Clusters, moving: np.ndarray, config: Config, near, gate: float = 0.5
+    scan: Scan,
+    cl: Clusters,
+    moving: np.ndarray,
+    config: Config,
+    near,
+    gate: float = 0.5,
+    still: Optional[np.ndarray] = None,
 ) -> LegExtraction:
     refined = moving_readings(scan, cl, moving)
     patterns = find_leg_patterns(refined, config.legs, moving=True)
@@ -220,10 +272,15 @@ def _finish(
         both = moving_readings(scan, cl, moving | stance)
         extra = find_stance_patterns(both, both.valid & ~refined.valid, config.legs)
         patterns = merge_patterns(patterns, extra)
+    split = np.zeros(len(scan), dtype=bool)
+    if still is not None:
+        extra, split = _split_patterns(refined, cl, moving, still, patterns, config)
+        patterns = merge_patterns(patterns, extra)
     target = select_target(patterns, near, gate)
     out = LegExtraction(
-        scan, cl, moving, refined, patterns, target, config_legs=config.legs, stance=stance
-    )
+        scan, cl, moving, refined, patterns, target, config_legs=config.legs, stance=stance,
+        split=split,
+    )  # fmt: skip
     if target is not None:
         if config.match.point_placement == "axis":
             r, b = scan.ranges[target.indices], scan.bearings[target.indices]
@@ -261,16 +318,22 @@ def extract_legs(
     config : Config, optional
     """
     cfg = config or DEFAULT
-    c_ref, c_cur = cluster_scan(ref, cfg.cluster), cluster_scan(cur, cfg.cluster)
+    cc = cfg.cluster
+    c_ref, c_cur = cluster_scan(ref, cc), cluster_scan(cur, cc)
     if motion is None:
-        m_ref, m_cur, _ = static_cluster_elimination(c_ref, c_cur, cfg.cluster.rd_th)
+        m_ref, m_cur, _ = static_cluster_elimination(c_ref, c_cur, cc.rd_th)
     else:
-        c_mot = cluster_scan(motion, cfg.cluster)
-        m_ref, _, _ = static_cluster_elimination(c_ref, c_mot, cfg.cluster.rd_th)
-        m_cur, _, _ = static_cluster_elimination(c_cur, c_mot, cfg.cluster.rd_th)
+        c_mot = cluster_scan(motion, cc)
+        m_ref, _, _ = static_cluster_elimination(c_ref, c_mot, cc.rd_th)
+        m_cur, _, _ = static_cluster_elimination(c_cur, c_mot, cc.rd_th)
+    s_ref = s_cur = None
+    if cc.split_radius > 0:  # per-reading SCE, against the same sweep as SCE's
+        o_ref, o_cur = (cur, ref) if motion is None else (motion, motion)
+        s_ref = still_readings(ref, o_ref, cc.split_radius)
+        s_cur = still_readings(cur, o_cur, cc.split_radius)
     return (
-        _finish(ref, c_ref, m_ref, cfg, near, gate),
-        _finish(cur, c_cur, m_cur, cfg, near, gate),
+        _finish(ref, c_ref, m_ref, cfg, near, gate, s_ref),
+        _finish(cur, c_cur, m_cur, cfg, near, gate, s_cur),
     )
 
 

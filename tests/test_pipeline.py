@@ -1,5 +1,7 @@
 """DBSCAN + SCE and the whole raw-scan pipeline."""
 
+from dataclasses import replace
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -12,8 +14,9 @@ from hll.clustering import (
     moving_readings,
     stance_candidates,
     static_cluster_elimination,
+    still_readings,
 )
-from hll.config import ClusterConfig
+from hll.config import DEFAULT, ClusterConfig
 from hll.match import STATUSES
 from hll.pipeline import extract_legs, localize, localize_scans
 from hll.scan import Scan
@@ -109,6 +112,59 @@ def test_a_static_box_beside_a_moving_leg_is_not_given_back():
         if e.target is not None:
             bearing = np.degrees(np.arctan2(e.points[:, 1], e.points[:, 0]))
             assert bearing.max() < 15  # the box (bearing 37°) is not part of the legs
+
+
+def _wall_scene(legs, wall, seed, leg_range=0.52):
+    """A 2° sweep: an arc of readings at ``leg_range`` over bearings ``legs``
+    (degrees, inclusive; None: no legs) beside a wall at 0.52 m over ``wall``."""
+    rng = np.random.default_rng(seed)
+    deg = np.degrees(BEARINGS)
+    r = np.full(BEARINGS.size, np.nan)
+    if legs is not None:
+        r[(deg >= legs[0]) & (deg <= legs[1])] = leg_range
+    r[(deg >= wall[0]) & (deg <= wall[1])] = 0.52
+    return Scan(BEARINGS, np.round((r + rng.normal(0, 0.002, r.shape)) / 0.003) * 0.003)
+
+
+def test_still_readings_are_those_seen_again_at_the_same_place():
+    a = _wall_scene((-40, 0), (2, 50), 1, leg_range=0.555)
+    b = _wall_scene((-40, 0), (2, 50), 2, leg_range=0.485)  # the legs came 7 cm closer
+    st = still_readings(b, a, 0.03)
+    deg = np.degrees(BEARINGS)
+    assert not st[deg <= 0].any()  # the legs moved
+    assert st[(deg >= 2) & (deg <= 50)].all()  # the wall did not
+    assert not st[~b.valid].any()
+    assert not still_readings(b, Scan(BEARINGS, np.full(BEARINGS.size, np.nan)), 0.03).any()
+
+
+def test_legs_merged_with_a_wall_are_split_out_and_found():
+    """A walker beside a wall, 3.5 cm from it in range: legs and wall are one
+    cluster, which moved; per-reading SCE gives EFBLR the legs alone."""
+    a = _wall_scene((-40, 0), (2, 50), 1, leg_range=0.555)
+    b = _wall_scene((-40, 0), (2, 50), 2, leg_range=0.485)
+    off = replace(DEFAULT, cluster=ClusterConfig(split_radius=0.0))
+    for e in extract_legs(a, b, config=off):
+        assert e.clusters.n_clusters == 1 and e.moving.all()
+        assert e.target is None  # one segment 100° wide: no leg pattern
+    deg = np.degrees(BEARINGS)
+    for e in extract_legs(a, b):
+        assert e.pattern == "TLT"
+        got = deg[e.target.indices]
+        assert got.min() == -40 and got.max() == 0  # every leg reading, no wall reading
+        assert e.split[(deg >= 2) & (deg <= 50)].all() and not e.split[deg <= 0].any()
+
+
+def test_a_wall_whose_centroid_moved_is_not_split_into_legs():
+    """Look-alike: a static wall that lost its first readings in one sweep
+    (its centroid moves 4 cm, so SCE keeps it); the readings the other sweep
+    lacks are a 10° sliver, no leg."""
+    a = _wall_scene(None, (-40, 50), 1)
+    b = _wall_scene(None, (-30, 50), 2)
+    ea, eb = extract_legs(a, b)
+    assert ea.moving.all() and eb.moving.all()
+    assert ea.split.any()  # the per-reading SCE did split it
+    assert not eb.split.any()  # every reading of the shorter sweep is still: nothing to split
+    assert ea.target is None and eb.target is None
 
 
 def test_pipeline_finds_the_walking_legs_among_furniture():
