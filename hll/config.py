@@ -520,6 +520,19 @@ class LegConfig:
         97.3 % (3°, before the ranking; ``docs/extraction.md``).  A lone
         segment (TLT) keeps the paper's limit, so the cat, whose segments
         measure under 10 cm, is still no leg.  Our deviation from the paper.
+    stance_narrow : float
+        As ``swing_narrow`` (the larger of the two applies), for the moving
+        near leg of a stance pattern only (a moving leg paired with a
+        restored standing leg, :func:`hll.legs.find_stance_patterns`).  The
+        swinging leg beside a standing one often shows an arc shorter than
+        the beam smear (3-8 readings at 3°), whose width measures 0; the
+        standing leg beside it, a leg-sized static cluster next to a
+        moving one, is evidence enough.  0.10 (any width): per-scan
+        detection at 3° 91.1 -> 91.5 %, point recall 88.8 -> 89.2 % (seed
+        2, 50 pairs: 93.5 -> 94.0 %, 90.4 -> 91.0 %), precision unchanged;
+        2° unchanged; the follow loop unchanged; 0.07 gained nothing (only
+        the width-0 arcs matter).  Such a pattern is ``slack`` and ranks
+        last.  Our deviation from the paper.
     """
 
     s_max: float = 0.85
@@ -534,6 +547,7 @@ class LegConfig:
     beam_aware: bool = True
     sweep_blur: float = 0.15
     swing_narrow: float = 0.04
+    stance_narrow: float = 0.10
 
 
 @dataclass(frozen=True)

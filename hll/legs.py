@@ -46,12 +46,13 @@ extraction", ``docs/extraction.md``):
   sweep shows a short arc); a lone segment keeps the paper's limit;
 * stance legs (:func:`find_stance_patterns`): the standing leg of a walker,
   removed by SCE as static, is given back as the second leg of a two-leg
-  pattern whose other leg moved.
+  pattern whose other leg moved; a moving near leg of such a pattern may
+  be narrower still (``stance_narrow``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -308,7 +309,10 @@ def find_stance_patterns(
     :func:`hll.clustering.stance_candidates`).  A pattern is kept only if
     one of its legs is mostly moving readings and the other mostly restored
     ones, and every restored leg is no wider than a leg (``wid``'s upper
-    limit): a wall or table behind a moving leg gives no pattern.
+    limit): a wall or table behind a moving leg gives no pattern.  When the
+    near leg is the moving one, its width may be ``stance_narrow`` (instead
+    of ``swing_narrow``) under ``wid``'s lower limit; such a pattern is
+    ``slack`` and ranks last (:func:`select_target`).
     """
     restored = np.asarray(restored, dtype=bool)
     if not restored.any():
@@ -316,9 +320,12 @@ def find_stance_patterns(
     rg = range_array(scan, config.s_max, config.despike)
     geo = _Geometry(scan, rg, config)
     out = []
-    for p in find_leg_patterns(scan, config, moving=True):
+    wide = replace(config, swing_narrow=max(config.swing_narrow, config.stance_narrow))
+    plain = {_key(q) for q in find_leg_patterns(scan, config, moving=True)}
+    for p in find_leg_patterns(scan, wide, moving=True):
         if len(p.segments) < 2:
             continue
+        extra = _key(p) not in plain  # holds only with stance_narrow
         kinds = []
         for a, z in p.segments:
             v = scan.valid[a : z + 1]
@@ -327,9 +334,16 @@ def find_stance_patterns(
                 break
             kinds.append(back)
         else:
+            if extra and kinds[0]:
+                continue  # the slack is for a moving near leg, not a restored one
             if any(kinds) and not all(kinds):
                 out.append(p)
     return out
+
+
+def _key(p: LegPattern) -> Tuple:
+    """A pattern's identity: its kind and reading segments."""
+    return (p.kind,) + tuple((int(a), int(z)) for a, z in p.segments)
 
 
 def merge_patterns(base: Sequence[LegPattern], extra: Sequence[LegPattern]) -> List[LegPattern]:

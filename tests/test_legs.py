@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from hll.config import LegConfig
-from hll.legs import find_leg_patterns, range_array, select_target, vertical_edges
+from hll.legs import (
+    find_leg_patterns,
+    find_stance_patterns,
+    range_array,
+    select_target,
+    vertical_edges,
+)
 from hll.scan import Scan
 from hll.sim import leg_pair_scan
 
@@ -77,6 +83,20 @@ def test_a_swinging_near_leg_narrowed_by_the_sweep():
     # a lone segment that narrow (the cat) is no leg, moving or not
     assert kinds(crafted((-6, 6, 0.36)), moving=True) == []
     assert kinds(crafted((-4, 4, 0.36), (8, 22, 0.62)), moving=True) == []  # 5 cm: too narrow
+
+
+def test_a_short_swinging_leg_beside_the_standing_one():
+    # the moving near leg shows 8° (5 cm), under wid even with swing_narrow; the
+    # standing leg behind it is a restored stance candidate (static, leg-sized)
+    s = crafted((-4, 4, 0.36), (6, 22, 0.62))
+    deg = np.degrees(s.bearings)
+    standing = (deg >= 6) & (deg <= 22)
+    found = find_stance_patterns(s, standing, RAW)
+    assert [p.kind for p in found] == ["FWS"] and found[0].slack  # ranks last
+    assert find_stance_patterns(s, standing, replace(RAW, stance_narrow=0.0)) == []
+    assert kinds(s, moving=True) == []  # without a standing leg: no pattern
+    # look-alike: the narrow near object is the static one (a thin pole), the far moved
+    assert find_stance_patterns(s, (deg >= -4) & (deg <= 4), RAW) == []
 
 
 def test_a_pattern_held_by_the_slack_ranks_last():
