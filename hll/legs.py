@@ -149,9 +149,14 @@ class _Geometry:
         self.step = float(np.median(np.diff(self.b))) if len(self.b) > 1 else 0.0
         self.smear = config.beam_half_angle if config.beam_aware else 0.0
         self.leg_radius = 0.25 * (config.wid[0] + config.wid[1])
+        self._ranges: dict = {}  # (a, z) -> median: the patterns ask for the same segments
 
     def range_of(self, a: int, z: int) -> float:
-        return float(np.median(self.rg[a : z + 1]))
+        key = (a, z)
+        r = self._ranges.get(key)
+        if r is None:
+            r = self._ranges[key] = float(np.median(self.rg[a : z + 1]))
+        return r
 
     def width(self, a: int, z: int, cylinder: bool = True) -> float:
         """Width of the object seen on readings a..z.
