@@ -886,7 +886,7 @@ class FOChSRandom:
             self._pos[i] = p + 1
             return float(self._pend[i][p])
         shape = self._shape(size)
-        k = int(np.prod(shape)) if shape else 1
+        k = math.prod(shape)  # shape holds Python ints; prod(()) == 1
         out = self._draw(k, i)
         if not shape:
             return float(out[0])
