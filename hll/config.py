@@ -1120,6 +1120,20 @@ def with_servo_step(config: Config, step_deg: float) -> Config:
     return replace(config, sim=replace(config.sim, servo=servo))
 
 
+def with_sweep_sector(config: Config, half_deg: float) -> Config:
+    """``config`` with the simulated servo sweeping ±``half_deg`` degrees (the paper: ±90).
+
+    Raises
+    ------
+    ValueError
+        If ``half_deg`` is not in (0, 90].
+    """
+    if not 0 < half_deg <= 90:
+        raise ValueError(f"half_deg must be in (0, 90], got {half_deg!r}")
+    servo = replace(config.sim.servo, start_deg=-float(half_deg), stop_deg=float(half_deg))
+    return replace(config, sim=replace(config.sim, servo=servo))
+
+
 # -- the robot's hardware ------------------------------------------------------
 #
 # Pins are BCM GPIO numbers (what pigpio, lgpio and gpiozero call GPIO n), not

@@ -17,7 +17,7 @@ from typing import List, Optional
 
 import numpy as np
 
-from hll.config import DEFAULT, with_servo_step
+from hll.config import DEFAULT, with_servo_step, with_sweep_sector
 from hll.loop import estimate_cycle, print_summary, random_source, run_loop, summarize
 from hll.optimize import METHODS
 from hll.platform import HardwarePlatform, SimPlatform, on_raspberry_pi
@@ -42,6 +42,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help=f"servo step of the simulated sweep (default {DEFAULT.sim.servo.step_deg:g}; "
         "3 keeps a walker in range longer)",
+    )
+    ap.add_argument(
+        "--sector-deg",
+        type=float,
+        default=None,
+        help="half-width of the simulated sweep (default 90, the paper's 180°; 60 sweeps "
+        "in 2/3 of the time, see the README; on the robot: [sweep] in the TOML config)",
     )
     ap.add_argument("--config", help="robot TOML config (pins, sonar, servo, drive)")
     ap.add_argument("--record", metavar="DIR", help="record scans, poses and estimates")
@@ -164,9 +171,15 @@ def main(argv: Optional[List[str]] = None) -> int:
         cfg = DEFAULT
         if args.step_deg is not None:
             try:
-                cfg = with_servo_step(DEFAULT, args.step_deg)
+                cfg = with_servo_step(cfg, args.step_deg)
             except ValueError:
                 print("hll.run: --step-deg must be > 0", file=sys.stderr)
+                return 2
+        if args.sector_deg is not None:
+            try:
+                cfg = with_sweep_sector(cfg, args.sector_deg)
+            except ValueError:
+                print("hll.run: --sector-deg must be in (0, 90]", file=sys.stderr)
                 return 2
         try:
             sim = Simulator(args.env, seed=args.seed, config=cfg)

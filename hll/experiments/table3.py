@@ -31,9 +31,9 @@ import os
 import sys
 import time
 from dataclasses import replace
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-from hll.config import DEFAULT, Config, with_servo_step
+from hll.config import DEFAULT, Config, with_servo_step, with_sweep_sector
 from hll.optimize import METHODS
 
 PAPER_TABLE3 = {
@@ -154,7 +154,10 @@ def _f(v: Any, digits: int = 4) -> str:
 
 
 def markdown(
-    summaries: Sequence[Dict[str, Any]], command: str = "", step_deg: Optional[float] = None
+    summaries: Sequence[Dict[str, Any]],
+    command: str = "",
+    step_deg: Optional[float] = None,
+    sector: Optional[Tuple[float, float]] = None,
 ) -> str:
     """Table III in the paper's layout, each cell "ours (paper)", plus run details.
 
@@ -167,7 +170,8 @@ def markdown(
         "# Table III and Fig. 9 reproduction (simulator)",
         "",
         f"Command: `{command or 'hll experiment table3'}`"
-        + ("" if step_deg is None else f" (servo step {step_deg:g}°)"),
+        + ("" if step_deg is None else f" (servo step {step_deg:g}°)")
+        + ("" if sector is None else f" (sweep {sector[0]:+g}° to {sector[1]:+g}°)"),
         "",
         "Each cell: **ours (paper)**. MAE/RMSE: robot positions against the nearest "
         "point of the person's true path (as the paper measures). Time: simulated "
@@ -290,7 +294,8 @@ def run_table3(
     with open(os.path.join(out, JSON_NAME), "w", encoding="utf-8") as fh:
         json.dump(summaries, fh, indent=1)
     with open(os.path.join(out, MD_NAME), "w", encoding="utf-8") as fh:
-        fh.write(markdown(summaries, command, cfg.sim.servo.step_deg))
+        sv = cfg.sim.servo
+        fh.write(markdown(summaries, command, sv.step_deg, (sv.start_deg, sv.stop_deg)))
     return list(summaries)
 
 
@@ -350,6 +355,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         default=None,
         help=f"servo step of the simulated sweep (default {DEFAULT.sim.servo.step_deg:g})",
     )
+    ap.add_argument(
+        "--sector-deg",
+        type=float,
+        default=None,
+        help="half-width of the simulated sweep (default 90, the paper's 180°)",
+    )
     a = ap.parse_args(argv)
     if a.cycles < 1 or a.reps < 1:
         print("hll experiment table3: --cycles and --reps must be >= 1", file=sys.stderr)
@@ -360,6 +371,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             cfg = with_servo_step(cfg, a.step_deg)
         except ValueError:
             print("hll experiment table3: --step-deg must be > 0", file=sys.stderr)
+            return 2
+    if a.sector_deg is not None:
+        try:
+            cfg = with_sweep_sector(cfg, a.sector_deg)
+        except ValueError:
+            print("hll experiment table3: --sector-deg must be in (0, 90]", file=sys.stderr)
             return 2
     try:
         summaries = run_table3(
