@@ -151,6 +151,13 @@ class MatchConfig:
         An arc narrower than a whole leg's, 2 (h + alpha), by more than this
         many bearing steps, with another leg nearer, has the end facing that
         leg taken as hidden even when no nearer reading borders it.
+    tlt_split : float or None
+        A single leg segment (TLT) whose arc is wider than one leg's
+        2 (h + alpha) by more than this many bearing steps, both ends free,
+        gives two leg centres side by side, one from each free end (both
+        legs merged in one arc; ``hll.pipeline.leg_centres``).  None: never
+        split.  On the simulator one-leg arcs exceed 2 (h + alpha) by at
+        most 1.2 steps (3° steps), two merged legs by 5.6 and more.
     centres_tol : float
         The centres are used only when the two scans' leg separations
         |n2 - n1| and |m2 - m1| agree within this (m): a rigid motion keeps
@@ -182,6 +189,7 @@ class MatchConfig:
     centres: str = "off"
     occlusion_margin: float = 0.02
     narrow_arc: float = 2.0
+    tlt_split: Optional[float] = None
     centres_tol: float = 0.03
     centres_fit: float = 0.90
     centres_symfit: float = 0.93

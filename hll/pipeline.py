@@ -164,6 +164,11 @@ def leg_centres(scan: Scan, segments, config: Optional[Config] = None) -> np.nda
     and neither end flagged, has the end facing that segment taken as
     hidden.  With both ends hidden the middle is kept.
 
+    A single segment (a TLT target) whose arc is wider than a whole leg's
+    2 (h + alpha) by more than ``MatchConfig.tlt_split`` bearing steps, with
+    both ends free, holds both legs side by side (:func:`_split_tlt`): it
+    gives two centres, one per free end.
+
     Parameters
     ----------
     scan : Scan
@@ -189,6 +194,10 @@ def leg_centres(scan: Scan, segments, config: Optional[Config] = None) -> np.nda
         if idx.size:  # nearest range: the median of the three nearest (one spike is no leg)
             r_min = float(np.median(np.sort(scan.ranges[idx])[:3]))
             arcs.append((r_min, int(idx[0]), int(idx[-1])))
+    if len(arcs) == 1 and cfg.match.tlt_split is not None:
+        pair = _split_tlt(scan, *arcs[0], step, rho, cfg)
+        if pair is not None:
+            return pair
     out = []
     for r_min, i0, i1 in arcs:
         d = r_min + rho
@@ -214,6 +223,69 @@ def leg_centres(scan: Scan, segments, config: Optional[Config] = None) -> np.nda
             beta = 0.5 * (b_lo + b_hi)
         out.append((d * math.cos(beta), d * math.sin(beta)))
     return np.array(out, dtype=np.float64).reshape(-1, 2)
+
+
+def _split_tlt(
+    scan: Scan, r_min: float, i0: int, i1: int, step: float, rho: float, cfg: Config
+) -> Optional[np.ndarray]:
+    """Two leg centres (2, 2) from one arc holding both legs, or None.
+
+    A cone of half-angle h sees a leg at range d, bearing beta from
+    beta - (h + alpha) to beta + (h + alpha), alpha = asin(rho / d), so a
+    single segment whose arc (first to last valid reading, plus one step)
+    is wider than 2 (h + alpha) at its nearest range ``r_min`` by more than
+    ``MatchConfig.tlt_split`` steps holds two legs whose arcs merged (no
+    range jump between them).  Each free end is then one leg's outer flank:
+    its bearing is the end's ± (h + alpha), with half a step for the
+    reading grid, as for a free end in :func:`leg_centres`; its range d is
+    the nearest reading within h + alpha of that end (between the flank and
+    the leg's centre bearing, where the cone sees the other leg only when
+    the two overlap; never nearer than the segment's robust ``r_min``) plus
+    rho, alpha recomputed from that d once.  Not split when either end is
+    hidden (:func:`_end_hidden`: the arc may go on).
+    ``hll.match.match_points`` uses the pair only when its separation
+    agrees with the other scan's within ``MatchConfig.centres_tol``.
+
+    Parameters
+    ----------
+    scan : Scan
+        The raw scan.
+    r_min : float
+        The segment's nearest range (median of its three nearest readings).
+    i0, i1 : int
+        Its first and last valid reading.
+    step : float
+        The bearing step (rad).
+    rho : float
+        The leg radius assumed (m).
+    cfg : Config
+
+    Returns
+    -------
+    (2, 2) ndarray or None
+        The low-bearing leg's centre, then the high-bearing one's (robot
+        frame, m); None when the arc is not wide enough or an end is hidden.
+    """
+    h, margin = cfg.legs.beam_half_angle, cfg.match.occlusion_margin
+    alpha0 = math.asin(min(rho / (r_min + rho), 1.0))
+    b_lo, b_hi = float(scan.bearings[i0]), float(scan.bearings[i1])
+    if b_hi - b_lo + step <= 2 * (h + alpha0) + cfg.match.tlt_split * step:
+        return None
+    if _end_hidden(scan, i0, -1, r_min, margin) or _end_hidden(scan, i1, +1, r_min, margin):
+        return None
+    idx = np.arange(i0, i1 + 1)
+    idx = idx[scan.valid[idx]]
+    b, r = scan.bearings[idx], scan.ranges[idx]
+    out = []
+    for sign, end in ((+1.0, b_lo), (-1.0, b_hi)):
+        alpha = alpha0
+        for _ in range(2):  # the window and alpha from the range they give
+            near = np.abs(b - end) <= h + alpha + 1e-9
+            d = max(float(r[near].min()), r_min) + rho
+            alpha = math.asin(min(rho / d, 1.0))
+        beta = end + sign * (h + alpha - 0.5 * step)
+        out.append((d * math.cos(beta), d * math.sin(beta)))
+    return np.array(out, dtype=np.float64)
 
 
 def _split_patterns(

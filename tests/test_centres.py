@@ -133,3 +133,63 @@ def test_fit_mode_keeps_a_good_sndt_fit_and_takes_the_centres_on_a_poor_one():
     assert np.all(np.abs(good.z) < 0.02) and "centres" not in good.message
     poor = run(1.5)  # no fit reaches 1.5 times a perfect one: the centres' z
     assert np.allclose(poor.z, z) and poor.ok and "centres" in poor.message
+
+
+def _side_by_side(legs, step_deg=3.0):
+    """A leg_pair_scan of ``legs`` and its one TLT segment (EFBLR's), asserted."""
+    scan = leg_pair_scan(legs, leg_radius=RHO, half_angle_deg=H_DEG, step_deg=step_deg)
+    found = find_leg_patterns(scan, DEFAULT.legs)
+    assert len(found) == 1 and found[0].kind == "TLT" and len(found[0].segments) == 1
+    return scan, found[0].segments
+
+
+SPLIT = replace(DEFAULT, match=replace(DEFAULT.match, tlt_split=3.0))
+
+
+@pytest.mark.parametrize("step_deg", [2.0, 3.0])
+def test_a_tlt_arc_holding_both_legs_gives_two_centres_near_the_truth(step_deg):
+    truth = np.array([_polar(0.42, -13.0), _polar(0.45, 13.0)])  # side by side, arcs merged
+    scan, segs = _side_by_side(list(map(tuple, truth)), step_deg)
+    c = leg_centres(scan, segs, SPLIT)
+    assert c.shape == (2, 2)
+    assert np.all(np.hypot(*(c - truth).T) < 0.015), c  # low-bearing leg first
+    sep = lambda p: float(np.hypot(*(p[1] - p[0])))  # noqa: E731
+    assert sep(c) == pytest.approx(sep(truth), abs=0.01)
+    assert leg_centres(scan, segs, DEFAULT).shape == (1, 2)  # tlt_split None: never split
+
+
+@pytest.mark.parametrize("leg", [(0.40, 5.0), (0.30, -20.0), (0.60, 30.0)])
+@pytest.mark.parametrize("step_deg", [2.0, 3.0])
+def test_a_one_leg_tlt_is_not_split(leg, step_deg):
+    scan, segs = _side_by_side([_polar(*leg)], step_deg)
+    c = leg_centres(scan, segs, SPLIT)
+    assert c.shape == (1, 2)
+    assert np.allclose(c, leg_centres(scan, segs, DEFAULT))
+    assert np.hypot(*(c[0] - _polar(*leg))) < 0.02
+
+
+def test_a_tlt_arc_with_a_hidden_end_is_not_split():
+    truth = [_polar(0.42, -13.0), _polar(0.45, 13.0)]
+    scan, segs = _side_by_side(truth)
+    a, z = segs[0]
+    ranges = scan.ranges.copy()
+    ranges[z + 1] = 0.2  # something nearer just beyond the high end: the arc may go on
+    cut = type(scan)(scan.bearings, ranges)
+    assert leg_centres(cut, segs, SPLIT).shape == (1, 2)
+
+
+def test_split_tlt_centres_register_a_known_z():
+    cur = np.array([_polar(0.42, -13.0), _polar(0.45, 13.0)])
+    z = np.array([0.03, -0.02, 0.6])
+    c, s = math.cos(z[2]), math.sin(z[2])
+    ref = cur @ np.array([[c, -s], [s, c]]).T + z[:2]  # z maps cur onto ref
+    rs, rseg = _side_by_side(list(map(tuple, ref)))
+    cs, cseg = _side_by_side(list(map(tuple, cur)))
+    for ts, one_fe in ((3.0, True), (None, False)):
+        cfg = replace(DEFAULT, match=replace(DEFAULT.match, centres="closed", tlt_split=ts))
+        loc = match_points(rs.points(), cs.points(), config=cfg,
+                           ref_centres=leg_centres(rs, rseg, cfg),
+                           cur_centres=leg_centres(cs, cseg, cfg))  # fmt: skip
+        assert (loc.nfev == 1) is one_fe
+        if one_fe:
+            assert np.all(np.abs(loc.z - z) < [0.02, 0.02, 0.05]), loc.z

@@ -461,6 +461,22 @@ VARIANTS: Dict[str, Tuple[str, Callable[[Config], Config]]] = {
         "centres_symfit with centres_tol = 0.02",
         _match(centres="symfit", centres_tol=0.02),
     ),
+    "centres_symfit_tlt": (
+        "centres_symfit, a TLT arc wider than one leg by 3 steps split in two (tlt_split 3)",
+        _match(centres="symfit", tlt_split=3.0),
+    ),
+    "centres_symfit_tlt2": (
+        "centres_symfit_tlt with tlt_split = 2",
+        _match(centres="symfit", tlt_split=2.0),
+    ),
+    "centres_symfit_tlt5": (
+        "centres_symfit_tlt with tlt_split = 5",
+        _match(centres="symfit", tlt_split=5.0),
+    ),
+    "centres_tlt": (
+        "centres (closed), a TLT arc split in two (tlt_split 3)",
+        _match(centres="closed", tlt_split=3.0),
+    ),
     "circle+symmetric": (
         "leg-circle points and both fields",
         _match(point_placement="circle", symmetric=True),
