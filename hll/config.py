@@ -156,8 +156,12 @@ class MatchConfig:
         2 (h + alpha) by more than this many bearing steps, both ends free,
         gives two leg centres side by side, one from each free end (both
         legs merged in one arc; ``hll.pipeline.leg_centres``).  None: never
-        split.  On the simulator one-leg arcs exceed 2 (h + alpha) by at
-        most 1.2 steps (3° steps), two merged legs by 5.6 and more.
+        split.  Acts only where the centres are used (``centres`` not
+        ``"off"``).  On the simulator (3° steps) one-leg TLT arcs exceed
+        2 (h + alpha) by at most 1.2 steps, two merged legs by 5.6 and
+        more; 2, 3 and 5 screened alike, 3 is the middle of the gap.  With
+        ``symfit``, CEDNLGSA, EFBLR, seeds 1 and 3: ±18° 83-84 -> 86-87 %,
+        ±45° 64-66 -> 71-73 %, static unchanged (docs/matching.md).
     centres_tol : float
         The centres are used only when the two scans' leg separations
         |n2 - n1| and |m2 - m1| agree within this (m): a rigid motion keeps
@@ -189,7 +193,7 @@ class MatchConfig:
     centres: str = "off"
     occlusion_margin: float = 0.02
     narrow_arc: float = 2.0
-    tlt_split: Optional[float] = None
+    tlt_split: Optional[float] = 3.0
     centres_tol: float = 0.03
     centres_fit: float = 0.90
     centres_symfit: float = 0.93

@@ -144,6 +144,7 @@ def _side_by_side(legs, step_deg=3.0):
 
 
 SPLIT = replace(DEFAULT, match=replace(DEFAULT.match, tlt_split=3.0))
+NOSPLIT = replace(DEFAULT, match=replace(DEFAULT.match, tlt_split=None))
 
 
 @pytest.mark.parametrize("step_deg", [2.0, 3.0])
@@ -155,7 +156,7 @@ def test_a_tlt_arc_holding_both_legs_gives_two_centres_near_the_truth(step_deg):
     assert np.all(np.hypot(*(c - truth).T) < 0.015), c  # low-bearing leg first
     sep = lambda p: float(np.hypot(*(p[1] - p[0])))  # noqa: E731
     assert sep(c) == pytest.approx(sep(truth), abs=0.01)
-    assert leg_centres(scan, segs, DEFAULT).shape == (1, 2)  # tlt_split None: never split
+    assert leg_centres(scan, segs, NOSPLIT).shape == (1, 2)  # tlt_split None: never split
 
 
 @pytest.mark.parametrize("leg", [(0.40, 5.0), (0.30, -20.0), (0.60, 30.0)])
@@ -164,7 +165,7 @@ def test_a_one_leg_tlt_is_not_split(leg, step_deg):
     scan, segs = _side_by_side([_polar(*leg)], step_deg)
     c = leg_centres(scan, segs, SPLIT)
     assert c.shape == (1, 2)
-    assert np.allclose(c, leg_centres(scan, segs, DEFAULT))
+    assert np.allclose(c, leg_centres(scan, segs, NOSPLIT))
     assert np.hypot(*(c[0] - _polar(*leg))) < 0.02
 
 

@@ -446,7 +446,8 @@ VARIANTS: Dict[str, Tuple[str, Callable[[Config], Config]]] = {
         _match(centres="fit", centres_fit=0.98),
     ),
     "centres_symfit": (
-        "the method, or the centres' z if its fit of both scans is poor (centres_symfit 0.93)",
+        "the method, or the centres' z if its fit of both scans is poor (centres_symfit 0.93, "
+        "tlt_split 3)",
         _match(centres="symfit"),
     ),
     "centres_symfit0.90": (
@@ -465,6 +466,10 @@ VARIANTS: Dict[str, Tuple[str, Callable[[Config], Config]]] = {
         "centres_symfit, a TLT arc wider than one leg by 3 steps split in two (tlt_split 3)",
         _match(centres="symfit", tlt_split=3.0),
     ),
+    "centres_symfit_notlt": (
+        "centres_symfit with no TLT split (tlt_split None; symfit before the split)",
+        _match(centres="symfit", tlt_split=None),
+    ),
     "centres_symfit_tlt2": (
         "centres_symfit_tlt with tlt_split = 2",
         _match(centres="symfit", tlt_split=2.0),
@@ -473,9 +478,9 @@ VARIANTS: Dict[str, Tuple[str, Callable[[Config], Config]]] = {
         "centres_symfit_tlt with tlt_split = 5",
         _match(centres="symfit", tlt_split=5.0),
     ),
-    "centres_tlt": (
-        "centres (closed), a TLT arc split in two (tlt_split 3)",
-        _match(centres="closed", tlt_split=3.0),
+    "centres_notlt": (
+        "centres (closed) with no TLT split (tlt_split None)",
+        _match(centres="closed", tlt_split=None),
     ),
     "circle+symmetric": (
         "leg-circle points and both fields",
