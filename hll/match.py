@@ -398,11 +398,9 @@ def match_points(
             out.message = "closed-form registration of the leg centres (lower SF)"
             success = True
     if zc is not None and mode == "fit" and out.fun != 0.0:
-        inl = ref[grid.inliers]
-        own = grid.objective(inl).fun(np.zeros(3)) / len(inl)  # a perfect fit, per point
+        own = _own_fit(grid, ref)  # a perfect fit, per point
         if own < 0 and (out.fun / len(cur)) / own < cfg.match.centres_fit:
-            fc = objective.fun(zc)
-            out.z, out.fun = zc, fc
+            out.z, out.fun = zc, objective.fun(zc)
             out.message = "closed-form registration of the leg centres (the method's fit is poor)"
             success = True
     if zc is not None and mode == "symfit" and out.fun != 0.0 and np.all(np.isfinite(out.z)):
