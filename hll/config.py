@@ -1118,6 +1118,36 @@ class Config:
 DEFAULT = Config()
 
 
+def with_sweep(
+    config: Config, *, step_deg: Optional[float] = None, half_deg: Optional[float] = None
+) -> Config:
+    """``config`` with the simulated servo's step and/or half-width changed.
+
+    Parameters
+    ----------
+    config : Config
+    step_deg : float, optional
+        Servo step (°); None keeps the config's.
+    half_deg : float, optional
+        The sweep covers ±``half_deg`` (the paper: ±90); None keeps the config's.
+
+    Raises
+    ------
+    ValueError
+        If ``step_deg`` is not > 0 or ``half_deg`` not in (0, 90].
+    """
+    servo = config.sim.servo
+    if step_deg is not None:
+        if not step_deg > 0:
+            raise ValueError(f"step_deg must be > 0, got {step_deg!r}")
+        servo = replace(servo, step_deg=float(step_deg))
+    if half_deg is not None:
+        if not 0 < half_deg <= 90:
+            raise ValueError(f"half_deg must be in (0, 90], got {half_deg!r}")
+        servo = replace(servo, start_deg=-float(half_deg), stop_deg=float(half_deg))
+    return replace(config, sim=replace(config.sim, servo=servo))
+
+
 def with_servo_step(config: Config, step_deg: float) -> Config:
     """``config`` with the simulated servo sweeping in steps of ``step_deg`` degrees.
 
@@ -1126,24 +1156,7 @@ def with_servo_step(config: Config, step_deg: float) -> Config:
     ValueError
         If ``step_deg`` is not > 0.
     """
-    if not step_deg > 0:
-        raise ValueError(f"step_deg must be > 0, got {step_deg!r}")
-    servo = replace(config.sim.servo, step_deg=float(step_deg))
-    return replace(config, sim=replace(config.sim, servo=servo))
-
-
-def with_sweep_sector(config: Config, half_deg: float) -> Config:
-    """``config`` with the simulated servo sweeping ±``half_deg`` degrees (the paper: ±90).
-
-    Raises
-    ------
-    ValueError
-        If ``half_deg`` is not in (0, 90].
-    """
-    if not 0 < half_deg <= 90:
-        raise ValueError(f"half_deg must be in (0, 90], got {half_deg!r}")
-    servo = replace(config.sim.servo, start_deg=-float(half_deg), stop_deg=float(half_deg))
-    return replace(config, sim=replace(config.sim, servo=servo))
+    return with_sweep(config, step_deg=step_deg)
 
 
 # -- the robot's hardware ------------------------------------------------------

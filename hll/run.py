@@ -17,7 +17,7 @@ from typing import List, Optional
 
 import numpy as np
 
-from hll.config import DEFAULT, with_servo_step, with_sweep_sector
+from hll.config import DEFAULT, with_sweep
 from hll.loop import estimate_cycle, print_summary, random_source, run_loop, summarize
 from hll.optimize import METHODS
 from hll.platform import HardwarePlatform, SimPlatform, on_raspberry_pi
@@ -168,19 +168,11 @@ def main(argv: Optional[List[str]] = None) -> int:
         from hll.sim import Simulator
 
         why = "--sim" if args.sim else "no Raspberry Pi here"
-        cfg = DEFAULT
-        if args.step_deg is not None:
-            try:
-                cfg = with_servo_step(cfg, args.step_deg)
-            except ValueError:
-                print("hll.run: --step-deg must be > 0", file=sys.stderr)
-                return 2
-        if args.sector_deg is not None:
-            try:
-                cfg = with_sweep_sector(cfg, args.sector_deg)
-            except ValueError:
-                print("hll.run: --sector-deg must be in (0, 90]", file=sys.stderr)
-                return 2
+        try:
+            cfg = with_sweep(DEFAULT, step_deg=args.step_deg, half_deg=args.sector_deg)
+        except ValueError as exc:
+            print(f"hll.run: --step-deg/--sector-deg: {exc}", file=sys.stderr)
+            return 2
         try:
             sim = Simulator(args.env, seed=args.seed, config=cfg)
         except ValueError as exc:

@@ -229,7 +229,7 @@ def test_run_rejects_a_bad_servo_step(capsys):
     from hll.run import main
 
     assert main(["--sim", "--step-deg", "0", "--cycles", "1"]) == 2
-    assert "--step-deg must be > 0" in capsys.readouterr().err
+    assert "step_deg must be > 0" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("bad", ["0", "95", "-10"])
@@ -237,16 +237,16 @@ def test_run_rejects_a_bad_sweep_sector(capsys, bad):
     from hll.run import main
 
     assert main(["--sim", "--sector-deg", bad, "--cycles", "1"]) == 2
-    assert "--sector-deg must be in (0, 90]" in capsys.readouterr().err
+    assert "half_deg must be in (0, 90]" in capsys.readouterr().err
 
 
 def test_sweep_sector_narrows_the_simulated_sweep():
     """±60° at 3°: 41 bearings inside the sector, and 2/3 of the 180° sweep's time."""
-    from hll.config import DEFAULT, with_sweep_sector
+    from hll.config import DEFAULT, with_sweep
     from hll.sim import Simulator
 
     wide = Simulator("corridor", seed=1).sweep()
-    narrow = Simulator("corridor", seed=1, config=with_sweep_sector(DEFAULT, 60)).sweep()
+    narrow = Simulator("corridor", seed=1, config=with_sweep(DEFAULT, half_deg=60)).sweep()
     assert len(narrow) == 41 and np.degrees(np.abs(narrow.bearings)).max() <= 60 + 1e-9
     span = lambda s: s.times[-1] - s.times[0]  # noqa: E731
     assert span(narrow) == pytest.approx(span(wide) * 40 / 60, rel=0.02)

@@ -33,7 +33,7 @@ import time
 from dataclasses import replace
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-from hll.config import DEFAULT, Config, with_servo_step, with_sweep_sector
+from hll.config import DEFAULT, Config, with_sweep
 from hll.optimize import METHODS
 
 PAPER_TABLE3 = {
@@ -366,18 +366,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print("hll experiment table3: --cycles and --reps must be >= 1", file=sys.stderr)
         return 2
     cfg = replace(DEFAULT, experiment=replace(ex, seed=a.seed))
-    if a.step_deg is not None:
-        try:
-            cfg = with_servo_step(cfg, a.step_deg)
-        except ValueError:
-            print("hll experiment table3: --step-deg must be > 0", file=sys.stderr)
-            return 2
-    if a.sector_deg is not None:
-        try:
-            cfg = with_sweep_sector(cfg, a.sector_deg)
-        except ValueError:
-            print("hll experiment table3: --sector-deg must be in (0, 90]", file=sys.stderr)
-            return 2
+    try:
+        cfg = with_sweep(cfg, step_deg=a.step_deg, half_deg=a.sector_deg)
+    except ValueError as exc:
+        print(f"hll experiment table3: --step-deg/--sector-deg: {exc}", file=sys.stderr)
+        return 2
     try:
         summaries = run_table3(
             a.out,
