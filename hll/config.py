@@ -640,6 +640,15 @@ class FollowConfig:
     min_gap : float
         Closest (m) the robot may drive to where the person is when a
         move starts (robot radius 0.12 m + a leg and a hip: 0.3 m).
+    track_sector : float or None
+        While the person is tracked, sweep only ± this many degrees around
+        the bearing where the track predicts them (:func:`hll.loop.scan_sector`;
+        shifted inwards at the sweep's ends); ``None`` sweeps the whole span
+        every time, as the paper.  Beyond the paper: at ±60° a sweep takes
+        2.5 s instead of 3.7 s, so the person walks less between fixes, and
+        the furniture to the sides is not swept.  Table III over 20 seeds
+        per map: the person kept to the end in 35 of 80 runs instead of 26,
+        on the person in 67-99 % of cycles instead of 45-86 % (README).
     stance_clusters : bool
         Let a static cluster next to a moving one (a stance leg) be a
         cluster fix too, not only moving clusters.
@@ -673,6 +682,12 @@ class FollowConfig:
     search_range: float = 1.2
     far_range: float = 0.65
     sigma_far: float = 0.25
+    track_sector: Optional[float] = 60.0
+
+    def __post_init__(self) -> None:
+        t = self.track_sector
+        if t is not None and not (isinstance(t, (int, float)) and 0 < t <= 90):
+            raise ValueError(f"track_sector must be None or in (0, 90] degrees, got {t!r}")
 
 
 @dataclass(frozen=True)

@@ -481,9 +481,9 @@ def run_loop(
                 ta = time.perf_counter()
                 with prefilled(rng, cfg, method):  # chaos numbers made while the servo sweeps
                     status(f"cycle {k + 1}: sweep 1/2")
-                    ref = platform.scan()
+                    ref = _sweep(platform, scan_sector(tracker, platform, cfg))
                     status(f"cycle {k + 1}: sweep 2/2")
-                    cur = platform.scan()
+                    cur = _sweep(platform, scan_sector(tracker, platform, cfg))
                 status(f"cycle {k + 1}: legs and matching")
                 t_acq = time.perf_counter() - ta
                 t_now = cur.timestamp
@@ -576,6 +576,24 @@ def run_loop(
         if rec is not None:
             rec.close()
     return result
+
+
+def scan_sector(tracker: PersonTracker, platform: Platform, config: Config):
+    """The sector of the next sweep: ``(centre_deg, half_deg)``, or None for all of it.
+
+    With ``config.follow.track_sector`` set and a person tracked, the
+    sector is centred on the bearing (robot frame) where the track predicts
+    them now.
+    """
+    half = config.follow.track_sector
+    if half is None or tracker.position is None:
+        return None
+    p = to_robot(platform.pose(), tracker.at(platform.now()))
+    return (float(np.degrees(np.arctan2(p[1], p[0]))), float(half))
+
+
+def _sweep(platform: Platform, sector) -> Scan:
+    return platform.scan() if sector is None else platform.scan(sector)
 
 
 def search_aim(target, search_range: float) -> np.ndarray:

@@ -35,7 +35,8 @@ class Platform:
 
     kind = "abstract"
 
-    def scan(self) -> Scan:  # pragma: no cover - interface
+    def scan(self, sector: Optional[Tuple[float, float]] = None) -> Scan:  # pragma: no cover
+        """One sweep; within ``(centre_deg, half_deg)`` only, if given."""
         raise NotImplementedError
 
     def drive(self, v: float, omega: float, duration: float) -> None:  # pragma: no cover
@@ -75,8 +76,8 @@ class SimPlatform(Platform):
         self.v = self.omega = 0.0
         self.closed = False
 
-    def scan(self) -> Scan:
-        return self.sim.scan()
+    def scan(self, sector: Optional[Tuple[float, float]] = None) -> Scan:
+        return self.sim.scan(sector)
 
     def drive(self, v: float, omega: float, duration: float) -> None:
         self.v, self.omega = v, omega
@@ -126,8 +127,8 @@ class HardwarePlatform(Platform):
         self._pose = np.zeros(3)
         self.closed = False
 
-    def scan(self) -> Scan:
-        return self.scanner.scan()
+    def scan(self, sector: Optional[Tuple[float, float]] = None) -> Scan:
+        return self.scanner.scan(sector)
 
     def drive(self, v: float, omega: float, duration: float) -> None:
         t0 = self._clock()

@@ -13,6 +13,7 @@ import json
 import os
 import sys
 import time
+from dataclasses import replace
 from typing import List, Optional
 
 import numpy as np
@@ -49,6 +50,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="half-width of the simulated sweep (default 90, the paper's 180°; 60 sweeps "
         "in 2/3 of the time, see the README; on the robot: [sweep] in the TOML config)",
+    )
+    ap.add_argument(
+        "--track-sector",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="while tracking, sweep ±DEG around the person's predicted bearing (default "
+        f"{DEFAULT.follow.track_sector:g}; 0: the whole sweep every time, as the paper)",
     )
     ap.add_argument("--config", help="robot TOML config (pins, sonar, servo, drive)")
     ap.add_argument("--record", metavar="DIR", help="record scans, poses and estimates")
@@ -153,6 +162,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     args = build_parser().parse_args(argv)
     if args.replay:
         return replay(args.replay)
+    base = DEFAULT
+    if args.track_sector is not None:
+        try:
+            follow = replace(DEFAULT.follow, track_sector=args.track_sector or None)
+        except ValueError as exc:
+            print(f"hll.run: --track-sector: {exc}", file=sys.stderr)
+            return 2
+        base = replace(DEFAULT, follow=follow)
     if args.cycles is None and args.duration is None:
         args.cycles = 20
     if not args.sim and on_raspberry_pi():
@@ -169,12 +186,12 @@ def main(argv: Optional[List[str]] = None) -> int:
 
         why = "--sim" if args.sim else "no Raspberry Pi here"
         try:
-            cfg = with_sweep(DEFAULT, step_deg=args.step_deg, half_deg=args.sector_deg)
+            base = with_sweep(base, step_deg=args.step_deg, half_deg=args.sector_deg)
         except ValueError as exc:
             print(f"hll.run: --step-deg/--sector-deg: {exc}", file=sys.stderr)
             return 2
         try:
-            sim = Simulator(args.env, seed=args.seed, config=cfg)
+            sim = Simulator(args.env, seed=args.seed, config=base)
         except ValueError as exc:
             print(f"hll.run: {exc}", file=sys.stderr)
             return 2
@@ -191,6 +208,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             duration=args.duration,
             method=args.method,
             seed=args.seed,
+            config=base,
             record=args.record,
             log=line.log,
             status=line.show,

@@ -234,6 +234,36 @@ class Scan:
         )
 
 
+def sector_bearings(bearings_deg, centre_deg: float, half_deg: float) -> np.ndarray:
+    """The bearings of a sweep that fall in a sector, kept as wide as asked.
+
+    The sector ``centre_deg`` ± ``half_deg`` is shifted inwards where it
+    would leave the sweep's own span, so that it always covers 2 ``half_deg``
+    (or the whole sweep, if that is narrower).
+
+    Parameters
+    ----------
+    bearings_deg : array_like
+        The sweep's bearings (°), increasing.
+    centre_deg, half_deg : float
+        Sector centre and half-width (°); ``half_deg`` > 0.
+
+    Returns
+    -------
+    ndarray
+        The bearings inside the (shifted) sector, increasing.
+    """
+    b = np.asarray(bearings_deg, dtype=np.float64)
+    if not half_deg > 0 or not np.isfinite(centre_deg):
+        raise ValueError(f"sector needs a finite centre and half_deg > 0, got "
+                         f"{centre_deg!r}, {half_deg!r}")
+    lo, hi = float(b[0]), float(b[-1])
+    if hi - lo <= 2 * half_deg:
+        return b.copy()
+    c = min(max(float(centre_deg), lo + half_deg), hi - half_deg)
+    return b[(b >= c - half_deg - 1e-9) & (b <= c + half_deg + 1e-9)]
+
+
 def load_scan(path: PathLike) -> Scan:
     """Read a scan file by its suffix: ``.npz`` or CSV (anything else)."""
     return Scan.from_npz(path) if os.fspath(path).endswith(".npz") else Scan.from_csv(path)

@@ -10,11 +10,13 @@ from __future__ import annotations
 import io
 import os
 import signal
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from gpiozero.pins.mock import MockFactory, MockPWMPin
 
+from hll.config import DEFAULT
 from hll.hardware import Drive, GpiozeroServo, SweepScanner
 from hll.loop import run_loop, summarize
 from hll.platform import HardwarePlatform
@@ -90,15 +92,41 @@ def servo_released(factory):
     return pin.state == 0 and pin.frequency is None
 
 
+#: The paper's sweep: the whole span every cycle (the fake legs drift per reading, and
+#: a shorter tracked sweep would leave them under SCE's rd_th)
+FULL_SWEEP = replace(DEFAULT, follow=replace(DEFAULT.follow, track_sector=None))
+
+
 def test_loop_follows_then_stops_and_releases(factory):
     platform, sonar, seen = make_platform(factory)
-    res = run_loop(platform, cycles=3, method="newton", log=lambda s: None)
+    res = run_loop(platform, cycles=3, method="newton", config=FULL_SWEEP, log=lambda s: None)
     assert res.reason == "cycles" and len(res.cycles) == 3
     assert all(c.status == "ok" for c in res.cycles)
     assert any(any(v > 0 for v in s) for s in seen)  # it did drive towards the legs
     assert motors(factory) == [0, 0, 0, 0] and servo_released(factory) and sonar.closed
     s = summarize(res)
     assert s["ok_cycles"] == 3 and s["path_length_m"] > 0
+
+
+def test_tracked_sweeps_visit_only_the_sector(factory):
+    """Once the legs are tracked, the servo sweeps ±track_sector around them."""
+    platform, _, _ = make_platform(factory)
+    orders = []
+    scan = platform.scanner.scan
+
+    def spy(sector=None):
+        out = scan(sector)
+        orders.append(platform.scanner.last_order)
+        return out
+
+    platform.scanner.scan = spy
+    res = run_loop(platform, cycles=2, method="newton", log=lambda s: None)
+    assert res.cycles[0].status == "ok"
+    half = DEFAULT.follow.track_sector
+    assert len(orders[0]) == len(ANGLES) and len(orders[1]) == len(ANGLES)  # not yet tracked
+    for order in orders[2:]:
+        assert max(order) - min(order) <= 2 * half and len(order) < len(ANGLES)
+        assert min(order) <= 0 <= max(order)  # the legs are ahead
 
 
 def test_exception_stops_motors_and_propagates(factory):

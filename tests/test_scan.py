@@ -127,3 +127,18 @@ def test_per_reading_times_round_trip_and_date_readings(tmp_path):
     bad.write_text("angle_deg,range_cm,time_s\n0,50\n")
     with pytest.raises(ScanFileError, match="bad.csv:2: expected 3 fields"):
         Scan.from_csv(bad)
+
+
+def test_sector_bearings_keep_their_width_at_the_ends():
+    from hll.scan import sector_bearings
+
+    b = np.arange(-90.0, 91.0, 2.0)
+    mid = sector_bearings(b, 10.0, 60.0)
+    assert mid[0] == -50.0 and mid[-1] == 70.0
+    edge = sector_bearings(b, 80.0, 60.0)  # shifted inwards, still 120° wide
+    assert edge[0] == -30.0 and edge[-1] == 90.0
+    assert np.array_equal(sector_bearings(b, 0.0, 95.0), b)  # wider than the sweep
+    with pytest.raises(ValueError):
+        sector_bearings(b, np.nan, 60.0)
+    with pytest.raises(ValueError):
+        sector_bearings(b, 0.0, 0.0)

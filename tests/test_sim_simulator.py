@@ -374,3 +374,12 @@ def test_stats_and_render_smoke(tmp_path):
     sim = Simulator("stone_glass", seed=0)
     render(sim, sim.sweep(), tmp_path / "w.png")
     assert (tmp_path / "w.png").stat().st_size > 10_000
+
+
+def test_a_sector_sweep_reads_only_its_bearings_in_less_time():
+    sim = Simulator("corridor", seed=2)
+    full = sim.sweep()
+    part = sim.sweep(sector=(20.0, 30.0))
+    deg = np.degrees(part.bearings)
+    assert deg.min() >= -10 - 1e-9 and deg.max() <= 50 + 1e-9 and len(part) < len(full)
+    assert part.times[-1] - part.times[0] < full.times[-1] - full.times[0]

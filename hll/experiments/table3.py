@@ -361,6 +361,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         default=None,
         help="half-width of the simulated sweep (default 90, the paper's 180°)",
     )
+    ap.add_argument(
+        "--track-sector",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="while tracking, sweep ±DEG around the predicted bearing "
+        f"(FollowConfig.track_sector, default {DEFAULT.follow.track_sector:g}; "
+        "0: the whole sweep every time, as the paper)",
+    )
     a = ap.parse_args(argv)
     if a.cycles < 1 or a.reps < 1:
         print("hll experiment table3: --cycles and --reps must be >= 1", file=sys.stderr)
@@ -368,8 +377,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     cfg = replace(DEFAULT, experiment=replace(ex, seed=a.seed))
     try:
         cfg = with_sweep(cfg, step_deg=a.step_deg, half_deg=a.sector_deg)
+        if a.track_sector is not None:
+            cfg = replace(cfg, follow=replace(cfg.follow, track_sector=a.track_sector or None))
     except ValueError as exc:
-        print(f"hll experiment table3: --step-deg/--sector-deg: {exc}", file=sys.stderr)
+        print(f"hll experiment table3: {exc}", file=sys.stderr)
         return 2
     try:
         summaries = run_table3(

@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any, Callable, List, Optional, Sequence
+from typing import Any, Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
 from hll.config import RobotConfig, SweepConfig
-from hll.scan import Scan
+from hll.scan import Scan, sector_bearings
 
 try:  # Python >= 3.8
     from typing import Protocol, runtime_checkable
@@ -118,12 +118,20 @@ class SweepScanner:
         return cls(servo, sonar, angles_deg=config.sweep.angles_deg(),
                    alternate=config.sweep.alternate, **kw)
 
-    def next_order(self) -> List[float]:
-        """The bearings (°) the next sweep visits, in order."""
-        return list(self.angles_deg if self._forward else self.angles_deg[::-1])
+    def next_order(self, sector: Optional[Tuple[float, float]] = None) -> List[float]:
+        """The bearings (°) the next sweep visits, in order (within ``sector``, if given)."""
+        span = self.angles_deg if sector is None else tuple(
+            float(a) for a in sector_bearings(self.angles_deg, *sector))
+        return list(span if self._forward else span[::-1])
 
-    def scan(self) -> Scan:
+    def scan(self, sector: Optional[Tuple[float, float]] = None) -> Scan:
         """One sweep.
+
+        Parameters
+        ----------
+        sector : (centre_deg, half_deg), optional
+            Visit only the bearings within centre ± half
+            (:func:`hll.scan.sector_bearings`).
 
         Returns
         -------
@@ -138,7 +146,7 @@ class SweepScanner:
         """
         if self._closed:
             raise RuntimeError("SweepScanner is closed")
-        order = self.next_order()
+        order = self.next_order(sector)
         ranges: List[float] = []
         times: List[float] = []
         try:

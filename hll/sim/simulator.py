@@ -38,7 +38,7 @@ from typing import Any, Dict, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from hll.config import DEFAULT, Config, SimConfig
-from hll.scan import Scan
+from hll.scan import Scan, sector_bearings
 from hll.sim.actors import Mover, Walker, leg_pose, leg_poses
 from hll.sim.environments import environment
 from hll.sim.sonar import cone_hits_circles, cone_hits_segments
@@ -547,7 +547,7 @@ class Simulator:
         occ[ii, jj] = np.any(hit & ~own, axis=1)
         return occ
 
-    def sweep(self, hold: bool = False) -> Scan:
+    def sweep(self, hold: bool = False, sector: Optional[Tuple[float, float]] = None) -> Scan:
         """One servo sweep: a :class:`hll.Scan` in the robot frame, with ``truth``.
 
         Time advances by the sweep (and the servo's fly-back).  Readings
@@ -560,10 +560,16 @@ class Simulator:
             Freeze the people and the cat for this sweep (they resume where
             they stood afterwards): the paper's static protocol, two sweeps
             of one leg posture (§VI-A), for which the true motion is zero.
+        sector : (centre_deg, half_deg), optional
+            Sweep only the configured bearings within centre ± half
+            (:func:`hll.scan.sector_bearings`), in proportionally less
+            time; the servo's slew to the sector is not modelled.
         """
         v = self.config.servo
         reverse = v.alternate and self._sweeps % 2 == 1
-        order_deg = self._bearings_deg[::-1] if reverse else self._bearings_deg
+        span = self._bearings_deg if sector is None else sector_bearings(
+            self._bearings_deg, *sector)
+        order_deg = span[::-1] if reverse else span
         t0 = self.time
         times_sweep = t0 + self.reading_period * np.arange(len(order_deg))
         actor_sweep = np.full(len(order_deg), t0) if hold else times_sweep
@@ -584,9 +590,9 @@ class Simulator:
         self._sweeps += 1
         return Scan(bearings, ranges, timestamp=t0, truth=truth, times=times)
 
-    def scan(self) -> Scan:
-        """Alias of :meth:`sweep` (the robot loop's ``Scanner`` seam)."""
-        return self.sweep()
+    def scan(self, sector: Optional[Tuple[float, float]] = None) -> Scan:
+        """:meth:`sweep` (the robot loop's ``Scanner`` seam)."""
+        return self.sweep(sector=sector)
 
     def pair(self) -> Tuple[Scan, Scan]:
         """Two successive sweeps at the current robot pose (reference, current)."""
