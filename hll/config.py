@@ -648,7 +648,7 @@ class FollowConfig:
         2.5 s instead of 3.7 s, so the person walks less between fixes, and
         the furniture to the sides is not swept.  Table III over 20 seeds
         per map: the person kept to the end in 35 of 80 runs instead of 26,
-        on the person in 67-99 % of cycles instead of 45-86 % (README).
+        on the person in a median 67-100 % of cycles instead of 44-88 % (README).
     stance_clusters : bool
         Let a static cluster next to a moving one (a stance leg) be a
         cluster fix too, not only moving clusters.

@@ -158,6 +158,7 @@ def markdown(
     command: str = "",
     step_deg: Optional[float] = None,
     sector: Optional[Tuple[float, float]] = None,
+    track_sector: Optional[float] = None,
 ) -> str:
     """Table III in the paper's layout, each cell "ours (paper)", plus run details.
 
@@ -171,7 +172,10 @@ def markdown(
         "",
         f"Command: `{command or 'hll experiment table3'}`"
         + ("" if step_deg is None else f" (servo step {step_deg:g}°)")
-        + ("" if sector is None else f" (sweep {sector[0]:+g}° to {sector[1]:+g}°)"),
+        + ("" if sector is None else f" (sweep {sector[0]:+g}° to {sector[1]:+g}°")
+        + ("" if sector is None else (
+            ")" if track_sector is None else f", ±{track_sector:g}° around the person once tracked)"
+        )),
         "",
         "Each cell: **ours (paper)**. MAE/RMSE: robot positions against the nearest "
         "point of the person's true path (as the paper measures). Time: simulated "
@@ -295,7 +299,8 @@ def run_table3(
         json.dump(summaries, fh, indent=1)
     with open(os.path.join(out, MD_NAME), "w", encoding="utf-8") as fh:
         sv = cfg.sim.servo
-        fh.write(markdown(summaries, command, sv.step_deg, (sv.start_deg, sv.stop_deg)))
+        fh.write(markdown(summaries, command, sv.step_deg, (sv.start_deg, sv.stop_deg),
+                          cfg.follow.track_sector))
     return list(summaries)
 
 
