@@ -167,15 +167,15 @@ def markdown(
     """
     every = list(summaries)
     summaries = [s for s in every if s.get("rep", 0) == 0]
+    setup = "" if step_deg is None else f" (servo step {step_deg:g}°)"
+    if sector is not None:
+        tracked = "" if track_sector is None else (
+            f", ±{track_sector:g}° around the person once tracked")
+        setup += f" (sweep {sector[0]:+g}° to {sector[1]:+g}°{tracked})"
     lines = [
         "# Table III and Fig. 9 reproduction (simulator)",
         "",
-        f"Command: `{command or 'hll experiment table3'}`"
-        + ("" if step_deg is None else f" (servo step {step_deg:g}°)")
-        + ("" if sector is None else f" (sweep {sector[0]:+g}° to {sector[1]:+g}°")
-        + ("" if sector is None else (
-            ")" if track_sector is None else f", ±{track_sector:g}° around the person once tracked)"
-        )),
+        f"Command: `{command or 'hll experiment table3'}`{setup}",
         "",
         "Each cell: **ours (paper)**. MAE/RMSE: robot positions against the nearest "
         "point of the person's true path (as the paper measures). Time: simulated "
