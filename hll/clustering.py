@@ -8,7 +8,7 @@ from typing import List, Tuple
 import numpy as np
 
 from hll.config import ClusterConfig
-from hll.scan import Scan
+from hll.scan import Scan, bearing_step
 
 
 @dataclass
@@ -57,8 +57,7 @@ def dbscan_eps(bearings: np.ndarray, config: ClusterConfig = ClusterConfig()) ->
         ``max(eps, 2 bridge_range sin(step))``: the distance between the two
         readings either side of a lost one on an object at ``bridge_range``.
     """
-    b = np.asarray(bearings, dtype=np.float64)
-    step = float(np.median(np.abs(np.diff(b)))) if b.size > 1 else 0.0
+    step = bearing_step(bearings)
     return max(config.eps, 2.0 * config.bridge_range * np.sin(step))
 
 

@@ -25,7 +25,7 @@ from hll.legs import (
     select_target,
 )
 from hll.match import Localization, match_points
-from hll.scan import Scan
+from hll.scan import Scan, bearing_step
 
 
 @dataclass
@@ -186,7 +186,7 @@ def leg_centres(scan: Scan, segments, config: Optional[Config] = None) -> np.nda
     rho = 0.25 * (cfg.legs.wid[0] + cfg.legs.wid[1])
     h = cfg.legs.beam_half_angle
     margin = cfg.match.occlusion_margin
-    step = float(np.median(np.abs(np.diff(scan.bearings)))) if len(scan.bearings) > 1 else 0.0
+    step = bearing_step(scan.bearings)
     arcs = []  # (r_min, first, last reading) of each segment with a valid reading
     for a, z in segments:
         idx = np.arange(a, z + 1)

@@ -234,6 +234,12 @@ class Scan:
         )
 
 
+def bearing_step(bearings) -> float:
+    """A sweep's bearing step: the median gap between neighbouring bearings (0 for < 2)."""
+    b = np.asarray(bearings, dtype=np.float64)
+    return float(np.median(np.abs(np.diff(b)))) if b.size > 1 else 0.0
+
+
 def sector_bearings(bearings_deg, centre_deg: float, half_deg: float) -> np.ndarray:
     """The bearings of a sweep that fall in a sector, kept as wide as asked.
 
