@@ -1163,15 +1163,17 @@ def with_sweep(
     return replace(config, sim=replace(config.sim, servo=servo))
 
 
-def with_servo_step(config: Config, step_deg: float) -> Config:
-    """``config`` with the simulated servo sweeping in steps of ``step_deg`` degrees.
+def with_track_sector(config: Config, half_deg: Optional[float]) -> Config:
+    """``config`` with ``follow.track_sector`` = ``half_deg`` (0: the whole sweep; None: unchanged).
 
     Raises
     ------
     ValueError
-        If ``step_deg`` is not > 0.
+        If ``half_deg`` is not in [0, 90] (:class:`FollowConfig`'s check).
     """
-    return with_sweep(config, step_deg=step_deg)
+    if half_deg is None:
+        return config
+    return replace(config, follow=replace(config.follow, track_sector=half_deg or None))
 
 
 # -- the robot's hardware ------------------------------------------------------

@@ -13,12 +13,11 @@ import json
 import os
 import sys
 import time
-from dataclasses import replace
 from typing import List, Optional
 
 import numpy as np
 
-from hll.config import DEFAULT, with_sweep
+from hll.config import DEFAULT, with_sweep, with_track_sector
 from hll.loop import estimate_cycle, print_summary, random_source, run_loop, summarize
 from hll.optimize import METHODS
 from hll.platform import HardwarePlatform, SimPlatform, on_raspberry_pi
@@ -162,14 +161,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     args = build_parser().parse_args(argv)
     if args.replay:
         return replay(args.replay)
-    base = DEFAULT
-    if args.track_sector is not None:
-        try:
-            follow = replace(DEFAULT.follow, track_sector=args.track_sector or None)
-        except ValueError as exc:
-            print(f"hll.run: --track-sector: {exc}", file=sys.stderr)
-            return 2
-        base = replace(DEFAULT, follow=follow)
+    try:
+        base = with_track_sector(DEFAULT, args.track_sector)
+    except ValueError as exc:
+        print(f"hll.run: --track-sector: {exc}", file=sys.stderr)
+        return 2
     if args.cycles is None and args.duration is None:
         args.cycles = 20
     if not args.sim and on_raspberry_pi():

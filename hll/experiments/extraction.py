@@ -29,7 +29,7 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from hll.config import DEFAULT, Config, with_servo_step
+from hll.config import DEFAULT, Config, with_sweep
 from hll.match import match_points
 from hll.pipeline import extract_legs
 
@@ -200,7 +200,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--out", help="also write the report to this Markdown file")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    cfg = DEFAULT if args.step_deg is None else with_servo_step(DEFAULT, args.step_deg)
+    cfg = with_sweep(DEFAULT, step_deg=args.step_deg)
     rows = [evaluate_env(e, args.pairs, args.seed, args.methods, cfg) for e in args.envs]
     rep = format_report(rows, args.methods)
     shown = list(sys.argv[1:] if argv is None else argv)

@@ -33,7 +33,7 @@ import time
 from dataclasses import replace
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-from hll.config import DEFAULT, Config, with_sweep
+from hll.config import DEFAULT, Config, with_sweep, with_track_sector
 from hll.optimize import METHODS
 
 PAPER_TABLE3 = {
@@ -382,8 +382,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     cfg = replace(DEFAULT, experiment=replace(ex, seed=a.seed))
     try:
         cfg = with_sweep(cfg, step_deg=a.step_deg, half_deg=a.sector_deg)
-        if a.track_sector is not None:
-            cfg = replace(cfg, follow=replace(cfg.follow, track_sector=a.track_sector or None))
+        cfg = with_track_sector(cfg, a.track_sector)
     except ValueError as exc:
         print(f"hll experiment table3: {exc}", file=sys.stderr)
         return 2
