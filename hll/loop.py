@@ -4,7 +4,8 @@ One cycle (:func:`run_loop`): two sweeps (the next match's chaos numbers
 made meanwhile, :func:`prefilled`), extraction and matching
 (:func:`estimate_cycle`), the fixes fused into the track
 (:func:`hll.tracking.track_scans`), the command
-(:func:`hll.follow.follow_track`), a record (:class:`CycleRecord`,
+(:func:`hll.follow.follow_track`), checked against what the pair saw
+(:func:`hll.avoid.safe_command`), a record (:class:`CycleRecord`,
 written by :class:`hll.recording.Recorder`) and the move.
 
 Every exit path stops the motors: the loop body runs inside ``try`` /
@@ -28,6 +29,7 @@ from typing import TYPE_CHECKING, Any, Callable, Dict, Iterator, List, Optional,
 import numpy as np
 
 from hll._rng import UNSET, resolve_rng
+from hll.avoid import obstacle_points, safe_command
 from hll.config import DEFAULT, Config
 from hll.follow import follow_track, scan_sector, search_aim
 from hll.pipeline import LegExtraction, extract_legs, match_legs
@@ -400,6 +402,9 @@ def run_loop(
                 # aim at the middle of the next reference sweep: in range through the pair
                 lead = 0.5 * sweep_period(ref, cur)
                 v, w = follow_track(tracker, pose, platform.now, lead, bool(fixes), cfg.follow)
+                if cfg.follow.avoid:
+                    obstacles = obstacle_points((ref, cur), tracker, pose, cfg)
+                    v, w = safe_command(v, w, obstacles, cfg.follow)
                 track, track_cov = tracker.position, tracker.position_cov
                 r = CycleRecord(
                     cycle=k,

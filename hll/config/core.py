@@ -121,6 +121,8 @@ FOLLOW_BEYOND_PAPER: Dict[str, Any] = {
     "search_s": 0.0,
     "search_gate": 0.0,
     "lost_cycles": 3,
+    # nor obstacle avoidance: the paper's robot drives its command
+    "avoid": False,
 }
 """The :class:`FollowConfig` settings that go beyond the paper's loop, each with the paper's value.
 
@@ -145,6 +147,8 @@ FOLLOW_KEPT_IN_PAPER_LOOP: FrozenSet[str] = frozenset(
         # the static memory's settings: inert with standing_fixes off
         "standing_pattern", "walk_m",
         "static_cell", "static_cycles", "static_tolerance", "static_exclude",
+        # the avoidance's footprint: inert with avoid off
+        "robot_radius", "clearance", "person_clear", "confirm",
         # one sector for both sweeps of a pair: inert with track_sector None (whole sweeps)
         "pair_sector",
     }

@@ -22,7 +22,11 @@ class FollowConfig:
         aims at for the middle of the next reference sweep.  The legs are
         seen to 80 cm, and a slow walker (0.05 m/s, the paper's) walks
         0.4 m during the two 4 s sweeps of a cycle, so the robot closes in
-        after every move.
+        after every move.  0.3 m rather than 0.4 m: over 20 seeds of every
+        scenario the person was kept to the end in 132 of 200 runs against
+        121, about the binomial noise: the best measured, not a proven gain
+        (docs/tuning.md#followconfig-distance); ``min_gap`` and the
+        avoidance keep the robot off them.
     k_v, k_omega : float
         Proportional gains (1/s): forward speed per metre of distance error
         and turn rate per radian of bearing.  1/3 s⁻¹ makes the robot reach
@@ -83,6 +87,25 @@ class FollowConfig:
         A fix whose readings' median range exceeds ``far_range`` (m) is
         trusted only to ``sigma_far`` (m): near the 80 cm limit the far
         side of the legs is cut off and the fix falls short.
+    avoid : bool
+        Check each move against the pair's readings and the static memory
+        and steer around what it would hit (:func:`hll.avoid.safe_command`;
+        ours: the paper gives no obstacle handling).  See
+        docs/tuning.md#followconfig-avoid.
+    robot_radius, clearance : float
+        The footprint radius (m) the avoidance keeps clear (0.12 m: the
+        simulated DD-WMR's, ``SimConfig.robot.radius``; set your robot's)
+        and the margin (m) beyond it.
+    person_clear : float
+        The person's shadow for the avoidance (:func:`hll.avoid.person_shadow`):
+        readings no nearer than this (m) before where the track puts the
+        person, within the cone's half-angle plus the angle it subtends
+        there, are not obstacles (``min_gap`` keeps the robot off the
+        person).
+    confirm : float
+        A reading is an obstacle to the avoidance only if the pair's other
+        sweep has one within this distance (m): a false echo (the simulator's
+        artifacts, a real sonar's cross-talk) does not stop the robot.
     search_range : float
         After a cycle without the person, the robot drives as if they were
         at least this far (m) along the predicted bearing
@@ -125,7 +148,7 @@ class FollowConfig:
         predicts the person at the end of the move.
     """
 
-    distance: float = 0.4
+    distance: float = 0.3
     k_v: float = 1.0 / 3.0
     k_omega: float = 1.0 / 3.0
     max_v: float = 0.35
@@ -149,6 +172,11 @@ class FollowConfig:
     cluster_margin: float = 0.1
     stance_clusters: bool = True
     min_gap: float = 0.3
+    avoid: bool = True
+    robot_radius: float = 0.12
+    clearance: float = 0.05
+    person_clear: float = 0.25
+    confirm: float = 0.1
     search_range: float = 1.2
     far_range: float = 0.65
     sigma_far: float = 0.25

@@ -1,0 +1,188 @@
+"""Not driving into things: the next move checked against what the sonar saw.
+
+The follower's command (:func:`hll.follow.follow_track`) aims at the person
+and knows nothing of the chair leg on the way.  :func:`safe_command`
+simulates the move's arc (unicycle kinematics over ``follow.move_s``)
+against obstacle points (:func:`obstacle_points`: the pair's readings, in
+the robot frame the robot still stands in, and the static memory's known
+places nearby) and keeps the command if the robot's footprint stays
+``follow.robot_radius + follow.clearance`` from all of them.  Otherwise it
+takes, from a small grid of speeds and turn rates (a dynamic window), the
+clear arc that ends nearest to where the command would have ended; if none
+moves the robot, it turns in place towards the command.
+
+A reading is placed on the beam's axis while its echo may come from
+anywhere in the 30° cone; a sweep sees an object from every bearing whose
+cone holds it, so the placed readings spread over the cone's width around
+it and the true place is among them: avoiding all of them is conservative.
+The person's own legs are not obstacles here (``follow.min_gap`` keeps the
+robot off them): their cone shadow (:func:`person_shadow`) is left out.
+Only readings both sweeps of the pair saw count, so one false echo does not
+stop the robot.  See docs/tuning.md#followconfig-avoid for what it measured.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Iterable, Optional, Tuple
+
+import numpy as np
+
+from hll.config import Config, FollowConfig
+from hll.tracking import to_robot
+
+if TYPE_CHECKING:
+    from hll.scan import Scan
+    from hll.tracking import PersonTracker
+
+__all__ = ["arc", "obstacle_points", "person_shadow", "safe_command"]
+
+_STEPS = 12
+"""Points per simulated arc (plus its start): 2.5 cm apart at 0.1 m/s over 3 s."""
+
+
+def obstacle_points(
+    scans: Iterable[Scan],
+    tracker: Optional[PersonTracker],
+    pose,
+    config: Config,
+    reach: float = 1.5,
+) -> np.ndarray:
+    """Obstacle points (n, 2) in the robot frame of ``pose``.
+
+    The valid readings of ``scans`` (taken at ``pose``) that a reading of
+    another of the scans confirms within ``follow.confirm`` (m): a single
+    false echo does not stop the robot; and, from
+    ``tracker.static_map``, the centres of cells known static within
+    ``reach`` (m) of the robot; without each scan's person shadow
+    (:func:`person_shadow`, where ``tracker`` puts the person at the scan's
+    time).
+    """
+    track = tracker if tracker is not None and tracker.position is not None else None
+    pts = []
+    for s in scans:
+        ok = s.valid
+        r, b = s.ranges[ok], s.bearings[ok]
+        if track is not None and r.size:
+            person = to_robot(pose, track.at(s.time_of(np.flatnonzero(ok))))
+            keep = ~person_shadow(r, b, person, config)
+            r, b = r[keep], b[keep]
+        pts.append(np.column_stack((r * np.cos(b), r * np.sin(b))))
+    if len(pts) > 1:
+        pts = [
+            _confirmed(p, pts[:i] + pts[i + 1 :], config.follow.confirm) for i, p in enumerate(pts)
+        ]
+    if track is not None:
+        smap = track.static_map
+        known = [c for c, n in smap.counts.items() if n >= smap.min_cycles]
+        if known:
+            world = (np.asarray(known, dtype=np.float64) + 0.5) * smap.cell
+            local = to_robot(pose, world)
+            pts.append(local[np.hypot(local[:, 0], local[:, 1]) <= reach])
+    return np.vstack(pts) if pts else np.zeros((0, 2))
+
+
+def _confirmed(p: np.ndarray, others, radius: float) -> np.ndarray:
+    """The points of ``p`` with a point of ``others`` within ``radius``."""
+    other = np.vstack(others)
+    if p.size == 0 or other.size == 0:
+        return p[:0]
+    d = np.linalg.norm(p[:, None, :] - other[None, :, :], axis=-1)
+    return p[np.min(d, axis=1) <= radius]
+
+
+def person_shadow(ranges, bearings, person, config: Config) -> np.ndarray:
+    """Which readings (``ranges``, ``bearings``) the person at ``person`` (robot frame) may cause.
+
+    The sonar smears legs over the cone's width at their range: the readings
+    no nearer than ``follow.person_clear`` before the person, within the
+    cone's half-angle (``legs.beam_half_angle``) plus the angle
+    ``person_clear`` subtends there of their bearing.  ``follow.min_gap``
+    keeps the robot off the person; what lies behind them is not reached.
+    """
+    clear = config.follow.person_clear
+    rho = float(np.hypot(*person))
+    wedge = config.legs.beam_half_angle + np.arcsin(min(1.0, clear / max(rho, 1e-9)))
+    off = np.angle(np.exp(1j * (np.asarray(bearings) - np.arctan2(person[1], person[0]))))
+    return (np.asarray(ranges) >= rho - clear) & (np.abs(off) <= wedge)
+
+
+def arc(v, w, duration: float, steps: int = _STEPS) -> np.ndarray:
+    """Positions (..., steps + 1, 2) of unicycle moves ``(v, w)`` from the origin, facing +x.
+
+    ``v`` and ``w`` broadcast together; the first point is the start.
+    """
+    v, w = np.broadcast_arrays(np.asarray(v, dtype=np.float64), np.asarray(w, dtype=np.float64))
+    s = np.linspace(0.0, duration, steps + 1)
+    th = w[..., None] * s
+    straight = np.abs(w[..., None]) < 1e-9
+    ws = np.where(straight, 1.0, w[..., None])
+    x = np.where(straight, v[..., None] * s, v[..., None] / ws * np.sin(th))
+    y = np.where(straight, 0.0, v[..., None] / ws * (1.0 - np.cos(th)))
+    return np.stack((x, y), -1)
+
+
+def _clear(paths: np.ndarray, obstacles: np.ndarray, radius: float) -> np.ndarray:
+    """Which ``paths`` (k, m, 2) keep ``radius`` from every obstacle, or go no nearer to it.
+
+    An obstacle already within ``radius`` of the start (the robot stands
+    next to it) only forbids getting closer.
+    """
+    ok = np.ones(paths.shape[0], dtype=bool)
+    if obstacles.size == 0:
+        return ok
+    start = np.hypot(obstacles[:, 0], obstacles[:, 1])
+    touching, far = obstacles[start < radius], obstacles[start >= radius]
+    moved = paths[:, 1:, :]
+    if len(far):
+        from scipy.spatial import cKDTree
+
+        d, _ = cKDTree(far).query(moved.reshape(-1, 2), distance_upper_bound=radius)
+        ok &= np.all(d.reshape(moved.shape[:2]) >= radius, axis=1)
+    if len(touching):
+        d = np.linalg.norm(moved[:, :, None, :] - touching[None, None], axis=-1)
+        ok &= np.all(d >= start[start < radius] - 1e-3, axis=(1, 2))
+    return ok
+
+
+def safe_command(
+    v: float, w: float, obstacles: np.ndarray, config: FollowConfig
+) -> Tuple[float, float]:
+    """``(v, w)``, or the nearest move to it that keeps the robot off ``obstacles``.
+
+    Parameters
+    ----------
+    v, w : float
+        The follower's command (m/s, rad/s) for a move of ``config.move_s``.
+    obstacles : ndarray (n, 2)
+        Points in the robot frame (:func:`obstacle_points`).
+    config : FollowConfig
+        ``robot_radius``, ``clearance``, ``max_v``, ``max_omega``, ``move_s``.
+
+    Returns
+    -------
+    (float, float)
+        The command itself if its arc is clear; else the clear arc of a grid
+        of ``v`` in [0, max_v] and ``w`` in [-max_omega, max_omega] whose end
+        is nearest to the command's end (ties: the smaller turn); else a
+        turn in place, ``(0, w)`` (a round robot always can).
+    """
+    c = config
+    radius = c.robot_radius + c.clearance
+    obstacles = np.asarray(obstacles, dtype=np.float64).reshape(-1, 2)
+    if v <= 0.0:  # standing or backing off: nothing ahead to hit
+        return float(v), float(w)
+    reach = max(v, c.max_v) * c.move_s + radius
+    near = obstacles[np.hypot(obstacles[:, 0], obstacles[:, 1]) <= reach]
+    if _clear(arc(v, w, c.move_s)[None], near, radius)[0]:
+        return float(v), float(w)
+    vs = np.linspace(0.0, c.max_v, 8)[1:]
+    ws = np.linspace(-c.max_omega, c.max_omega, 17)
+    gv, gw = (g.ravel() for g in np.meshgrid(vs, ws))
+    paths = arc(gv, gw, c.move_s)
+    ok = _clear(paths, near, radius)
+    if not np.any(ok):
+        return 0.0, float(w)
+    goal = arc(v, w, c.move_s)[-1]
+    cost = np.linalg.norm(paths[:, -1] - goal, axis=1) + 1e-3 * np.abs(gw - w)
+    k = int(np.argmin(np.where(ok, cost, np.inf)))
+    return float(gv[k]), float(gw[k])

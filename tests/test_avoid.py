@@ -1,0 +1,135 @@
+"""The avoidance (hll.avoid): moves checked against what the sonar saw."""
+
+import numpy as np
+import pytest
+
+from hll.avoid import arc, obstacle_points, person_shadow, safe_command
+from hll.config import DEFAULT, FollowConfig
+from hll.platform import SimPlatform
+from hll.scan import Scan
+from hll.sim import Simulator, World
+from hll.tracking import PersonTracker
+
+CFG = DEFAULT.follow
+RADIUS = CFG.robot_radius + CFG.clearance
+
+
+def _clearance(v, w, obstacles, cfg=CFG):
+    p = arc(v, w, cfg.move_s)
+    return float(np.min(np.linalg.norm(p[:, None, :] - np.asarray(obstacles)[None], axis=-1)))
+
+
+def test_arc_known_answers():
+    p = arc(0.1, 0.0, 3.0)
+    np.testing.assert_allclose(p[0], [0, 0])
+    np.testing.assert_allclose(p[-1], [0.3, 0.0], atol=1e-12)
+    # a quarter circle of radius v/w = 0.5 m
+    q = arc(0.5 * np.pi / 2 / 3.0, np.pi / 2 / 3.0, 3.0)
+    np.testing.assert_allclose(q[-1], [0.5, 0.5], atol=1e-12)
+    assert arc([0.1, 0.2], [0.0, 0.3], 3.0).shape == (2, 13, 2)
+
+
+def test_a_clear_command_is_kept():
+    obstacles = np.array([[0.3, 0.5], [0.4, -0.5], [-0.5, 0.0]])
+    assert safe_command(0.2, 0.05, obstacles, CFG) == (0.2, 0.05)
+    assert safe_command(0.2, 0.05, np.zeros((0, 2)), CFG) == (0.2, 0.05)
+
+
+def test_a_blocked_command_steers_around_the_obstacle():
+    leg = np.array([[0.35, 0.0]])  # a chair leg dead ahead, on the command's path
+    v, w = safe_command(0.2, 0.0, leg, CFG)
+    assert v > 0 and w != 0
+    assert _clearance(v, w, leg) >= RADIUS - 1e-9
+    assert _clearance(0.2, 0.0, leg) < RADIUS  # the command itself would have hit it
+
+
+def test_boxed_in_the_robot_turns_in_place():
+    bearings = np.linspace(-1.5, 1.5, 30)
+    ring = 0.2 * np.column_stack((np.cos(bearings), np.sin(bearings)))
+    assert safe_command(0.2, 0.3, ring, CFG) == (0.0, 0.3)
+    assert safe_command(-0.1, 0.2, ring, CFG) == (-0.1, 0.2)  # backing off is not checked
+
+
+def test_standing_against_an_obstacle_it_may_leave_but_not_push_in():
+    touching = np.array([[0.1, 0.0]])  # already nearer than the footprint
+    v, w = safe_command(0.2, 0.0, touching, CFG)
+    p = arc(v, w, CFG.move_s)
+    assert np.all(np.linalg.norm(p - touching[0], axis=1)[1:] >= 0.1 - 1e-2)
+
+
+def _scan(ranges_by_bearing):
+    b = np.radians(np.arange(-60.0, 61.0, 3.0))
+    r = np.full(b.shape, np.nan)
+    for deg, rng in ranges_by_bearing.items():
+        r[np.argmin(np.abs(np.degrees(b) - deg))] = rng
+    return Scan(b, r, 0.0, times=np.linspace(0.0, 2.5, b.size))
+
+
+def test_a_single_false_echo_is_no_obstacle_but_a_repeated_one_is():
+    ref = _scan({0: 0.3, 30: 0.5})
+    cur = _scan({30: 0.5})
+    pts = obstacle_points((ref, cur), None, (0.0, 0.0, 0.0), DEFAULT)
+    assert len(pts) == 2  # the echo at 30° in both sweeps, once per sweep
+    np.testing.assert_allclose(pts[:, 1], 0.5 * np.sin(np.radians(30)), atol=1e-9)
+
+
+def test_the_person_shadow_is_not_an_obstacle():
+    # the legs at 0.6 m ahead smear over the cone's width at that range
+    person = np.array([0.6, 0.0])
+    b = np.radians([-20.0, 0.0, 20.0, 60.0])
+    r = np.array([0.55, 0.55, 0.56, 0.55])
+    np.testing.assert_array_equal(person_shadow(r, b, person, DEFAULT), [True, True, True, False])
+    # nearer than person_clear before them is in the way, whatever the bearing
+    assert not person_shadow(np.array([0.2]), np.array([0.0]), person, DEFAULT)[0]
+    tr = PersonTracker(CFG)
+    tr.update(1.0, [0.6, 0.0])
+    ref = _scan({-18: 0.55, 0: 0.55, 18: 0.56, 60: 0.4})
+    pts = obstacle_points((ref, ref), tr, (0.0, 0.0, 0.0), DEFAULT)
+    np.testing.assert_allclose(np.hypot(pts[:, 0], pts[:, 1]), [0.4, 0.4])
+
+
+def test_the_static_memory_is_an_obstacle_too():
+    tr = PersonTracker(CFG)
+    tr.update(0.0, [2.0, 2.0])  # far off: its shadow is elsewhere
+    tr.static_map.add([np.array([[0.5, 0.0]])])
+    tr.static_map.add([np.array([[0.5, 0.0]])])
+    pts = obstacle_points((), tr, (0.0, 0.0, 0.0), DEFAULT)
+    assert len(pts) == 1 and np.hypot(*(pts[0] - [0.5, 0.0])) < tr.static_map.cell
+    tr.static_map.add([np.array([[3.0, 0.0]])])
+    tr.static_map.add([np.array([[3.0, 0.0]])])  # beyond reach
+    assert len(obstacle_points((), tr, (0.0, 0.0, 0.0), DEFAULT)) == 1
+
+
+def _leg_in_the_way():
+    w = World(name="leg in the way")
+    w.add_wall([-1.0, -1.5], [4.0, -1.5], "plaster")
+    w.add_circle([0.75, 0.02], 0.03, "wood")
+    w.robot_pose = (0.0, 0.0, 0.0)
+    return w
+
+
+@pytest.mark.parametrize("avoid", [True, False])
+def test_the_robot_does_not_drive_into_a_chair_leg(avoid):
+    """The follower aims straight through a chair leg; with the avoidance on it goes round."""
+    from dataclasses import replace
+
+    from hll.loop import run_loop
+
+    cfg = replace(DEFAULT, follow=replace(DEFAULT.follow, avoid=avoid, track_sector=None))
+    sim = Simulator(_leg_in_the_way(), seed=0, config=cfg)
+    plat = SimPlatform(sim)
+
+    def fixes(tracker, pose, exs, config):  # the person 2 m ahead, beyond the leg, every cycle
+        t = exs[-1].scan.timestamp
+        tracker.update(t, [2.0, 0.0], sigma=0.02)
+        return [(t, np.array([2.0, 0.0]), "legs")]
+
+    run_loop(plat, cycles=4, config=cfg, fix_source=fixes, log=lambda line: None)
+    assert sim.collided is (not avoid)
+
+
+def test_the_paper_loop_drives_its_command():
+    from hll.config import paper_loop
+
+    assert DEFAULT.follow.avoid and not paper_loop(DEFAULT).follow.avoid
+    assert FollowConfig().avoid
