@@ -73,6 +73,8 @@ EXTRACTIONS = ("efblr", "oracle")
 PROTOCOLS = ("moving", "static")
 #: The key of the static protocol's results in place of a box (:func:`run`).
 STATIC = "static"
+#: The peer matcher ``--methods ... icp``: point-to-point ICP (:mod:`hll.icp`, ``hll[icp]``).
+ICP = "icp"
 #: Where a displaced leg centre may be: range (m) from the sensor, bearing (rad).
 LEG_RANGE = (0.20, 0.65)
 LEG_BEARING = math.radians(70.0)
@@ -255,11 +257,25 @@ def evaluate(
                 if rc is None:
                     errs.append(np.full(4, np.nan))  # extraction failure
                     continue
-                loc = match_points(rc[0], rc[1], method=m, seed=seed + k, config=config,
-                                   ref_centres=rc[2], cur_centres=rc[3])  # fmt: skip
-                errs.append(np.append(_error(loc.z, p.z), float(loc.ok)))
+                z, ok = _register(m, rc[0], rc[1], rc[2], rc[3], seed + k, config)
+                errs.append(np.append(_error(z, p.z), float(ok)))
             out[(ex, m)] = np.array(errs).reshape(-1, 4)
     return out
+
+
+def _register(m: str, ref, cur, ref_centres, cur_centres, seed: int, config: Config):
+    """``(z, ok)`` of matcher ``m``: an optimizer of :mod:`hll.optimize`, or ``"icp"``.
+
+    ICP (:func:`hll.icp.icp_match`, the peer) gets the same leg points; its
+    ``ok`` is its own convergence (it has no evidence status).
+    """
+    if m == ICP:
+        from hll.icp import icp_match
+
+        return icp_match(ref, cur)
+    loc = match_points(ref, cur, method=m, seed=seed, config=config,
+                       ref_centres=ref_centres, cur_centres=cur_centres)  # fmt: skip
+    return loc.z, loc.ok
 
 
 @dataclass
@@ -343,9 +359,8 @@ def evaluate_static(
                 continue
             cr = leg_centres(t.ref, er.target.segments, config)
             cc = leg_centres(t.cur, ec.target.segments, config)
-            loc = match_points(er.points, ec.points, method=m, seed=seed + k, config=config,
-                               ref_centres=cr, cur_centres=cc)  # fmt: skip
-            errs.append(np.append(_error(loc.z, np.zeros(3)), float(loc.ok)))
+            z, ok = _register(m, er.points, ec.points, cr, cc, seed + k, config)
+            errs.append(np.append(_error(z, np.zeros(3)), float(ok)))
         out[("efblr", m)] = np.array(errs).reshape(-1, 4)
     return out
 
