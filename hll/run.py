@@ -15,11 +15,12 @@ import argparse
 import json
 import sys
 import threading
-from typing import Any, Callable, List, Optional, TextIO
+from dataclasses import replace
+from typing import Any, Callable, List, Optional, TextIO, Tuple
 
 import numpy as np
 
-from hll.config import DEFAULT, paper_loop, with_sweep, with_track_sector
+from hll.config import DEFAULT, Config, paper_loop, with_sweep, with_track_sector
 from hll.loop import estimate_cycle, random_source, run_loop
 from hll.optimize import METHODS
 from hll.platform import HardwarePlatform, Platform, SimPlatform, on_raspberry_pi
@@ -111,7 +112,8 @@ def _world_source(env: str) -> str:
     return shipped_worlds().get(env, env)
 
 
-def _open_hardware(config_path: Optional[str]) -> HardwarePlatform:
+def _open_hardware(config_path: Optional[str]) -> Tuple[HardwarePlatform, Any]:
+    """The robot, and its :class:`hll.hardware.RobotConfig` (None: the defaults)."""
     from hll.hardware import Drive, load_robot_config, open_scanner
 
     cfg = load_robot_config(config_path) if config_path else None  # ConfigError: main's
@@ -121,7 +123,20 @@ def _open_hardware(config_path: Optional[str]) -> HardwarePlatform:
     except BaseException:
         scanner.close()
         raise
-    return HardwarePlatform(scanner, drive)
+    return HardwarePlatform(scanner, drive), cfg
+
+
+def robot_follow(base: Config, robot: Any) -> Config:
+    """``base`` with what the robot's config fixes of the follow loop: its footprint.
+
+    ``robot`` is a :class:`hll.hardware.RobotConfig` or None (its defaults):
+    ``[drive] footprint_radius_m`` becomes ``FollowConfig.robot_radius``,
+    the radius the obstacle avoidance keeps clear.
+    """
+    from hll.hardware.config import DriveConfig
+
+    drive = DriveConfig() if robot is None else robot.drive
+    return replace(base, follow=replace(base.follow, robot_radius=drive.footprint_radius_m))
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -385,13 +400,14 @@ def main(argv: Optional[List[str]] = None) -> int:
 
         platform: Platform
         try:
-            platform = _open_hardware(args.config)
+            platform, robot = _open_hardware(args.config)
         except ConfigError as exc:
             print(f"hll.run: {exc}", file=sys.stderr)
             return 2
         except HardwareError as exc:
             print(f"hll.run: {exc}\n(run with --sim to use the simulator)", file=sys.stderr)
             return 2
+        base = robot_follow(base, robot)
         if args.paper:
             base = paper_loop(base)  # the sweep's span is the TOML's [sweep] (default 180°)
         print(

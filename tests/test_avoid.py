@@ -133,3 +133,17 @@ def test_the_paper_loop_drives_its_command():
 
     assert DEFAULT.follow.avoid and not paper_loop(DEFAULT).follow.avoid
     assert FollowConfig().avoid
+
+
+def test_the_robot_config_sets_the_footprint(tmp_path):
+    from hll.hardware import load_robot_config
+    from hll.run import robot_follow
+
+    f = tmp_path / "robot.toml"
+    f.write_text("[drive]\nfootprint_radius_m = 0.2\n")
+    cfg = robot_follow(DEFAULT, load_robot_config(str(f)))
+    assert cfg.follow.robot_radius == 0.2 and cfg.follow.distance == DEFAULT.follow.distance
+    assert robot_follow(DEFAULT, None).follow.robot_radius == 0.12
+    f.write_text("[drive]\nfootprint_radius_m = 0\n")
+    with pytest.raises(ValueError, match="footprint_radius_m"):
+        load_robot_config(str(f))

@@ -325,6 +325,12 @@ class DriveConfig:
         Distance between the wheels' contact points (m); 0.15 m is a
         typical small two-wheel chassis.  Measure yours.  In (0, 2] m: a
         robot that this software can follow with fits in that.
+    footprint_radius_m : float
+        Radius (m) of the smallest circle round the sonar's axis that holds
+        the whole robot: the follow loop's obstacle avoidance
+        (``FollowConfig.robot_radius``, :mod:`hll.avoid`) keeps it 5 cm from
+        what the sonar saw.  0.12 m is the simulated robot's.  Measure
+        yours (a chassis corner counts).  In (0, 1] m.
     max_wheel_speed_m_s : float
         Wheel speed at full duty (m/s): a 6 V TT gear motor (about 200 rpm
         loaded) on a 65 mm wheel is about 0.6 m/s; 0.5 m/s is safe to start
@@ -349,6 +355,7 @@ class DriveConfig:
     invert_left: bool = False
     invert_right: bool = False
     wheel_base_m: float = 0.15
+    footprint_radius_m: float = 0.12
     max_wheel_speed_m_s: float = 0.5
     max_linear_m_s: float = 0.3
     max_angular_rad_s: float = 1.5
@@ -375,6 +382,7 @@ class DriveConfig:
                 _check_gpio(f"enable_pins[{i}]", p)
         for name, hi, unit in (
             ("wheel_base_m", 2.0, "m"),
+            ("footprint_radius_m", 1.0, "m"),
             ("max_wheel_speed_m_s", 5.0, "m/s"),
             ("max_linear_m_s", 2.0, "m/s"),
             ("max_angular_rad_s", 10.0, "rad/s"),
