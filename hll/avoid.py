@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Iterable, Optional, Tuple
 
 import numpy as np
 
+from hll.clustering import _within
 from hll.config import Config, FollowConfig
 from hll.tracking import to_robot
 
@@ -60,34 +61,28 @@ def obstacle_points(
     track = tracker if tracker is not None and tracker.position is not None else None
     pts = []
     for s in scans:
-        ok = s.valid
-        r, b = s.ranges[ok], s.bearings[ok]
-        if track is not None and r.size:
+        xy = s.points()
+        if track is not None and len(xy):
+            ok = s.valid
             person = to_robot(pose, track.at(s.time_of(np.flatnonzero(ok))))
-            keep = ~person_shadow(r, b, person, config)
-            r, b = r[keep], b[keep]
-        pts.append(np.column_stack((r * np.cos(b), r * np.sin(b))))
+            xy = xy[~person_shadow(s.ranges[ok], s.bearings[ok], person, config)]
+        pts.append(xy)
     if len(pts) > 1:
         pts = [
             _confirmed(p, pts[:i] + pts[i + 1 :], config.follow.confirm) for i, p in enumerate(pts)
         ]
     if track is not None:
-        smap = track.static_map
-        known = [c for c, n in smap.counts.items() if n >= smap.min_cycles]
-        if known:
-            world = (np.asarray(known, dtype=np.float64) + 0.5) * smap.cell
-            local = to_robot(pose, world)
-            pts.append(local[np.hypot(local[:, 0], local[:, 1]) <= reach])
+        local = to_robot(pose, track.static_map.known_points())
+        pts.append(local[np.hypot(local[:, 0], local[:, 1]) <= reach])
     return np.vstack(pts) if pts else np.zeros((0, 2))
 
 
 def _confirmed(p: np.ndarray, others, radius: float) -> np.ndarray:
-    """The points of ``p`` with a point of ``others`` within ``radius``."""
+    """The points of ``p`` with a point of ``others`` within ``radius`` (:func:`_within`)."""
     other = np.vstack(others)
     if p.size == 0 or other.size == 0:
         return p[:0]
-    d = np.linalg.norm(p[:, None, :] - other[None, :, :], axis=-1)
-    return p[np.min(d, axis=1) <= radius]
+    return p[_within(p, other, radius)]
 
 
 def person_shadow(ranges, bearings, person, config: Config) -> np.ndarray:

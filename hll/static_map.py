@@ -70,3 +70,12 @@ class StaticMap:
     def known(self, xy) -> bool:
         """Whether the world place ``xy`` (2,) was seen static in ``min_cycles`` cycles."""
         return self.count(xy) >= self.min_cycles
+
+    def known_points(self) -> np.ndarray:
+        """World centres (n, 2) of the cells seen static in ``min_cycles`` cycles.
+
+        The cells themselves, without :meth:`known`'s look-up tolerance: what
+        :mod:`hll.avoid` steers round.
+        """
+        cells = [c for c, n in self.counts.items() if n >= self.min_cycles]
+        return (np.asarray(cells, dtype=np.float64).reshape(-1, 2) + 0.5) * self.cell
