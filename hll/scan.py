@@ -223,7 +223,10 @@ class Scan:
             raise ScanFileError(f"{name}: cannot read: not UTF-8 text ({exc.reason})") from exc
         except OSError as exc:
             raise ScanFileError(f"{name}: cannot read: {_os_reason(exc)}") from exc
-        lines = text.splitlines()
+        # lines end at \n, \r\n or \r only: str.splitlines also breaks at NEL
+        # (\x85), \u2028, \x0b, \x0c, \x1c-\x1e, which would turn a bad cell
+        # such as "\x85#x" into an empty cell and a comment line
+        lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
         meta: Dict[str, str] = {}
         angles, ranges, times = [], [], []
         header_seen = False

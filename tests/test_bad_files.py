@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from hll.cli import example_paths, main
@@ -182,6 +182,7 @@ def test_a_mangled_npz_reads_or_raises_scan_file_error(tmp_path_factory, cut, fl
 
 @settings(max_examples=200, deadline=None)
 @given(st.text(max_size=12))
+@example("\x85#\x80")  # NEL: str.splitlines broke the line there (found by this test in CI)
 def test_a_range_cell_is_a_plain_decimal_or_refused(tmp_path_factory, cell):
     f = tmp_path_factory.mktemp("cell") / "c.csv"
     f.write_text(f"angle_deg,range_cm\n0,{cell}\n", encoding="utf-8")
