@@ -77,7 +77,11 @@ def follow_track(
     the middle of the next reference sweep, so they stay in range through
     the pair), and keeps :attr:`~FollowConfig.min_gap` to where they are
     now (``clock()`` again).  After a cycle without a fix (``found`` False)
-    both are pushed out by :func:`search_aim`.
+    the aim is pushed out by :func:`search_aim`, and so is where they are
+    now unless the track puts them nearer than ``config.far_range``: a
+    person the sonar should see well there and did not recognise (too
+    close, legs merged into one blob) has not walked out of range, and the
+    robot must not drive into them.
     """
     if tracker.lost or tracker.position is None:
         return 0.0, 0.0
@@ -86,7 +90,8 @@ def follow_track(
     aim = to_robot(pose, tracker.at(t_aim))
     if not found:
         aim = search_aim(aim, config.search_range)
-        now_robot = search_aim(now_robot, config.search_range)
+        if np.hypot(*now_robot) >= config.far_range:
+            now_robot = search_aim(now_robot, config.search_range)
     return follow_command(aim, config, person_now=now_robot)
 
 

@@ -64,6 +64,14 @@ def build_parser() -> argparse.ArgumentParser:
         "in 2/3 of the time, see the README; on the robot: [sweep] in the TOML config)",
     )
     ap.add_argument(
+        "--ping-ms",
+        type=float,
+        default=None,
+        metavar="MS",
+        help="least time between two pings of the simulated sonar (default "
+        f"{DEFAULT.sim.servo.ping_cycle_s * 1e3:g}; both loops; on the robot: [sonar] cycle_s)",
+    )
+    ap.add_argument(
         "--track-sector",
         type=float,
         default=None,
@@ -430,9 +438,14 @@ def main(argv: Optional[List[str]] = None) -> int:
                 f"({why}): the simulator has its own sonar and servo (hll.config.sim)"
             )
         try:
-            base = with_sweep(base, step_deg=args.step_deg, half_deg=args.sector_deg)
+            base = with_sweep(
+                base,
+                step_deg=args.step_deg,
+                half_deg=args.sector_deg,
+                ping_s=None if args.ping_ms is None else args.ping_ms / 1e3,
+            )
         except ValueError as exc:
-            print(f"hll.run: --step-deg/--sector-deg: {exc}", file=sys.stderr)
+            print(f"hll.run: --step-deg/--sector-deg/--ping-ms: {exc}", file=sys.stderr)
             return 2
         if args.paper:
             base = paper_loop(base)

@@ -362,6 +362,30 @@ def test_run_rejects_a_bad_servo_step(capsys):
     assert "step_deg must be > 0" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("bad", ["0", "-5", "2000"])
+def test_run_rejects_a_bad_ping_cycle(capsys, bad):
+    from hll.run import main
+
+    assert main(["--sim", "--ping-ms", bad, "--cycles", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "--ping-ms" in err and "ping cycle must be in (0, 1] s" in err
+
+
+def test_the_ping_cycle_reaches_the_simulator_and_the_paper_loop():
+    from hll.config import DEFAULT, paper_loop, with_sweep
+    from hll.sim import Simulator
+
+    cfg = with_sweep(DEFAULT, ping_s=0.04)
+    assert cfg.sim.servo.ping_cycle_s == 0.04 and paper_loop(cfg).sim.servo.ping_cycle_s == 0.04
+    # in the room every reading has an echo within 4 m: the 40 ms cycle binds
+    # wherever that echo is nearer than (40 - 25) ms * c / 2 = 2.6 m
+    fast = Simulator("room", seed=1, config=cfg).sweep()
+    slow = Simulator("room", seed=1, config=DEFAULT).sweep()
+    assert np.min(np.diff(fast.times)) == pytest.approx(0.04)
+    assert np.min(np.diff(slow.times)) == pytest.approx(0.06)
+    assert fast.truth["duration"] < 0.8 * slow.truth["duration"]
+
+
 @pytest.mark.parametrize("bad", ["0", "95", "-10"])
 def test_run_rejects_a_bad_sweep_sector(capsys, bad):
     from hll.run import main

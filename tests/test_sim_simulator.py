@@ -43,6 +43,7 @@ def test_ranges_valid_quantised_and_labelled(name):
         assert len(labels) == len(scan)
         assert [lab is None for lab in labels] == list(~scan.valid)
         assert set(labels) <= {None, "static", "leg0", "leg1", "cat", "person2", "artifact"}
+        # at the default 60 ms ping no late echo can reach the next reading
 
 
 def test_a_small_post_is_seen_over_exactly_the_cone_bearings():
@@ -190,8 +191,12 @@ def test_determinism_by_seed():
     assert not np.array_equal(sa.ranges, sc.ranges, equal_nan=True)
 
 
+# the echo-timing model off: every reading takes max(ping_cycle_s, move + settle_s)
+FIXED = replace(SIM, sonar=replace(SIM.sonar, echo_range=0.0))
+
+
 def test_readings_are_time_stamped_through_the_sweep():
-    sim = Simulator("corridor", seed=0, config=SIM)
+    sim = Simulator("corridor", seed=0, config=FIXED)
     s1 = sim.sweep()
     assert np.array_equal(s1.times, np.asarray(s1.truth["reading_times"]))
     t = np.asarray(s1.truth["reading_times"])
@@ -206,8 +211,8 @@ def test_readings_are_time_stamped_through_the_sweep():
     per = np.asarray(s1.truth["legs_robot_per_reading"])
     assert np.abs(per[-1] - per[0]).max() > 0.05
     # a slow servo dominates the ping cycle; alternate sweeps run backwards
-    cfg = replace(SIM, servo=replace(SIM.servo, step_deg=10.0, sec_per_60deg=0.6,
-                                     alternate=True))  # fmt: skip
+    cfg = replace(FIXED, servo=replace(SIM.servo, step_deg=10.0, sec_per_60deg=0.6,
+                                       alternate=True))  # fmt: skip
     sim = Simulator("corridor", seed=0, config=cfg)
     a, b = sim.sweep(), sim.sweep()
     ta, tb = np.asarray(a.truth["reading_times"]), np.asarray(b.truth["reading_times"])
@@ -215,6 +220,76 @@ def test_readings_are_time_stamped_through_the_sweep():
     assert np.all(np.diff(b.bearings) > 0)
     assert tb[-1] == pytest.approx(ta[-1] + 0.12)  # no fly-back: starts where it stopped
     assert tb[0] == pytest.approx(ta[-1] + 0.12 * 19)
+
+
+C = DEFAULT.sim.sonar.speed_of_sound
+# a fast servo that needs no settling: the echo alone sets a reading's time
+FAST = replace(EXACT, servo=replace(SIM.servo, sec_per_60deg=0.0, settle_s=0.0, ping_cycle_s=1e-3))
+
+
+def test_no_echo_holds_the_pulse_for_the_timeout_then_the_servo_steps():
+    sim = Simulator(World(name="empty"), seed=0, config=SIM, person=False)
+    s = sim.sweep()
+    move = 2.0 / 60.0 * 0.1
+    period = max(0.06, 0.038 + move + 0.02)  # 61.3 ms: the timeout binds, not the 60 ms
+    assert np.allclose(np.diff(s.times), period)
+    assert s.truth["duration"] == pytest.approx(91 * period)
+    assert not s.valid.any()
+
+
+def test_an_echo_beyond_the_valid_span_still_ends_the_pulse():
+    # a wall 1.5 m ahead: no reading (beyond 80 cm), but its echo ends the pulse
+    w = World(name="far wall", materials={"ideal": IDEAL}).add_wall((1.5, -9), (1.5, 9), "ideal")
+    s = Simulator(w, seed=0, config=FAST, person=False).sweep()
+    assert not s.valid.any()
+    deg = np.degrees(s.bearings)
+    dt = np.diff(s.times)  # dt[i]: from reading i to i + 1
+    # the cone's nearest wall point: the foot (1.5 m) within 15° of the axis, else
+    # where the near cone edge meets the wall; beyond the 4 m the module hears, the timeout
+    off = np.radians(np.maximum(np.abs(deg[:-1]) - 15.0, 0.0))
+    r = 1.5 / np.cos(off)
+    assert np.allclose(dt, np.where(r <= 4.0, 2 * r / C, 0.038))
+    assert (r > 4.0).sum() == 7 and (r <= 0.8).sum() == 0  # dt of the last reading is not taken
+
+
+def _crosstalk_world() -> World:
+    # looking right (-90°): a post at 38 cm, a wall 1 m away behind it; left: nothing
+    w = World(name="crosstalk", materials={"ideal": IDEAL})
+    w.add_circle((0.0, -0.4), 0.02, "ideal")
+    return w.add_wall((-3.0, -1.0), (3.0, -1.0), "ideal")
+
+
+def test_fast_pings_hear_the_last_pings_late_echo_as_a_short_range():
+    servo = replace(FAST.servo, start_deg=-90.0, stop_deg=90.0, step_deg=180.0)
+    cfg = replace(FAST, servo=servo)
+    s = Simulator(_crosstalk_world(), seed=0, config=cfg, person=False).sweep()
+    p0 = 2 * 0.38 / C  # the post's echo ends the first pulse; the next ping follows at once
+    assert s.times[1] - s.times[0] == pytest.approx(p0)
+    assert s.ranges[0] == pytest.approx(0.38)
+    # the wall's echo of the first ping reaches the second as 1.0 - c p0 / 2 = 0.62 m
+    assert s.ranges[1] == pytest.approx(1.0 - C * p0 / 2)
+    assert s.truth["labels"] == ["static", "crosstalk"]
+    # with the HC-SR04's 60 ms cycle the echo has died out before the next ping
+    slow = replace(cfg, servo=replace(servo, ping_cycle_s=0.06))
+    s = Simulator(_crosstalk_world(), seed=0, config=slow, person=False).sweep()
+    assert s.truth["labels"] == ["static", None]
+    # and with the timing model off there is no late echo at any ping cycle
+    off = replace(cfg, sonar=replace(cfg.sonar, echo_range=0.0))
+    s = Simulator(_crosstalk_world(), seed=0, config=off, person=False).sweep()
+    assert s.truth["labels"] == ["static", None]
+
+
+def test_the_timing_model_leaves_the_readings_draws_alone():
+    # its draws come from a stream of their own: in a world where every reading
+    # has an echo within 4 m and the 60 ms cycle binds, on or off gives the same sweep
+    w = World(name="walls 60 cm around", materials={"ideal": IDEAL})
+    for a, b in (((-0.6, -0.6), (0.6, -0.6)), ((0.6, -0.6), (0.6, 0.6)), ((0.6, 0.6), (-0.6, 0.6))):
+        w.add_wall(a, b, "ideal")
+    a = Simulator(w, seed=4, config=SIM, person=False).sweep()
+    b = Simulator(w, seed=4, config=FIXED, person=False).sweep()
+    assert np.array_equal(a.ranges, b.ranges, equal_nan=True)
+    assert np.allclose(a.times, b.times, rtol=0, atol=1e-12)
+    assert a.valid.all()
 
 
 def test_held_sweeps_give_the_static_protocol():

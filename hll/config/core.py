@@ -69,9 +69,13 @@ PAPER = paper_config()
 
 
 def with_sweep(
-    config: Config, *, step_deg: Optional[float] = None, half_deg: Optional[float] = None
+    config: Config,
+    *,
+    step_deg: Optional[float] = None,
+    half_deg: Optional[float] = None,
+    ping_s: Optional[float] = None,
 ) -> Config:
-    """``config`` with the simulated servo's step and/or half-width changed.
+    """``config`` with the simulated servo's step, half-width and/or ping cycle changed.
 
     Parameters
     ----------
@@ -80,11 +84,15 @@ def with_sweep(
         Servo step (°); None keeps the config's.
     half_deg : float, optional
         The sweep covers ±``half_deg`` (the paper: ±90); None keeps the config's.
+    ping_s : float, optional
+        Least time between two pings (s, ``ServoSimConfig.ping_cycle_s``);
+        None keeps the config's.
 
     Raises
     ------
     ValueError
-        If ``step_deg`` is not > 0 or ``half_deg`` not in (0, 90].
+        If ``step_deg`` is not > 0, ``half_deg`` not in (0, 90] or
+        ``ping_s`` not in (0, 1].
     """
     servo = config.sim.servo
     if step_deg is not None:
@@ -95,6 +103,10 @@ def with_sweep(
         if not 0 < half_deg <= 90:
             raise ValueError(f"half_deg must be in (0, 90], got {half_deg!r}")
         servo = replace(servo, start_deg=-float(half_deg), stop_deg=float(half_deg))
+    if ping_s is not None:
+        if not 0 < ping_s <= 1:
+            raise ValueError(f"the ping cycle must be in (0, 1] s, got {ping_s!r}")
+        servo = replace(servo, ping_cycle_s=float(ping_s))
     return replace(config, sim=replace(config.sim, servo=servo))
 
 

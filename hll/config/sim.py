@@ -115,6 +115,20 @@ class SonarSimConfig:
         A multipath artifact's range is the specular surface's range times
         a factor drawn uniformly from this interval (the bounce path is
         longer than the direct one; the mirrored path is not traced).
+    echo_range : float
+        Farthest reflector (m) whose echo the module hears: the datasheet's
+        4 m (REFERENCES.md §5).  Echoes between ``max_range`` and this give
+        no reading but end the echo pulse, which sets the reading's time,
+        and they can come back after the next trigger as false short
+        ranges (``"crosstalk"``) when pings come faster than
+        ``echo_range / speed_of_sound`` apart (see
+        ``Simulator._echo_timing``).  ``<= max_range`` switches the timing
+        model off: every reading then takes ``reading_period``.
+    echo_timeout_s : float
+        How long ECHO stays high when no echo comes: about 38 ms
+        (REFERENCES.md §5).
+    speed_of_sound : float
+        m/s: 343.4 at 20 °C (331.3 + 0.606 T).
     """
 
     half_angle_deg: float = 15.0
@@ -126,6 +140,9 @@ class SonarSimConfig:
     incidence_soft_deg: float = 15.0
     p_spurious: float = 0.005
     multipath_factor: Tuple[float, float] = (1.3, 2.0)
+    echo_range: float = 4.0
+    echo_timeout_s: float = 0.038
+    speed_of_sound: float = 343.4
 
 
 @dataclass(frozen=True)
@@ -147,9 +164,13 @@ class ServoSimConfig:
     settle_s : float
         Wait after each servo move before pinging (vibration dies out).
     ping_cycle_s : float
-        Shortest time between pings (HC-SR04: ≥ 60 ms, so that the last
-        ping's echoes have died out).  Each reading takes
-        ``max(ping_cycle_s, move + settle_s)``.
+        Shortest time between pings (HC-SR04 datasheet: ≥ 60 ms, so that
+        the last ping's echoes have died out).  Each reading takes
+        ``max(ping_cycle_s, pulse + move + settle_s)``, the pulse lasting
+        until the first echo from within ``SonarSimConfig.echo_range`` (or
+        its ``echo_timeout_s``); faster pings can hear the last ping's late
+        echoes (``"crosstalk"``).  Faster pings followed worse (see
+        docs/tuning.md#servosimconfig-ping_cycle_s).
     alternate : bool
         Sweep back and forth (every other sweep runs stop → start) instead
         of flying back to ``start_deg`` before each sweep.

@@ -619,6 +619,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         help="half-width of the simulated sweep (default 90, the paper's 180°; our loop only)",
     )
     ap.add_argument(
+        "--ping-ms",
+        type=float,
+        default=None,
+        metavar="MS",
+        help="least time between two pings of the simulated sonar (default "
+        f"{DEFAULT.sim.servo.ping_cycle_s * 1e3:g}; both loops; on the robot: [sonar] cycle_s)",
+    )
+    ap.add_argument(
         "--track-sector",
         type=float,
         default=None,
@@ -638,7 +646,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             )
     cfg = command.with_experiment(DEFAULT, seed=a.seed)
     try:
-        cfg = with_sweep(cfg, step_deg=a.step_deg, half_deg=a.sector_deg)
+        cfg = with_sweep(
+            cfg,
+            step_deg=a.step_deg,
+            half_deg=a.sector_deg,
+            ping_s=None if a.ping_ms is None else a.ping_ms / 1e3,
+        )
         cfg = with_track_sector(cfg, a.track_sector)
     except ValueError as exc:
         return inv.fail(exc)

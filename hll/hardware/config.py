@@ -120,7 +120,9 @@ class SonarConfig:
     cycle_s : float
         Least time between two triggers: 60 ms, the datasheet's measurement
         cycle, so that the previous ping's echoes have died away.  In [0, 1] s,
-        for the sweep-time reason of ``timeout_s``.
+        for the sweep-time reason of ``timeout_s``.  Shorter cycles swept
+        faster but followed worse in the simulator, which models the late
+        echoes (docs/tuning.md#servosimconfig-ping_cycle_s).
     samples : int
         Pings per reading; the reading is the median of those with an echo
         (NaN when none has one).  1 keeps a 91-bearing sweep at 5.5 s; 3

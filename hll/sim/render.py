@@ -34,6 +34,7 @@ LABEL_COLOURS = {
     "person2": "#e377c2",
     "static": "#2ca02c",
     "artifact": "#000000",
+    "crosstalk": "#7f7f7f",
 }
 
 

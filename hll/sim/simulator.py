@@ -22,9 +22,14 @@ reading's own time):
    the valid span.
 
 Timing: the servo steps ``step_deg`` from ``start_deg`` to ``stop_deg``;
-each reading takes ``max(ping_cycle_s, move + settle_s)`` and is taken at
-its own time, so people and the cat move during a sweep; after a sweep
-the servo flies back (unless ``alternate``).  The robot stands still
+each reading is taken at its own time, so people and the cat move during a
+sweep; after a sweep the servo flies back (unless ``alternate``).  A
+reading takes ``max(ping_cycle_s, pulse + move + settle_s)``: the echo
+pulse lasts until the first echo from within ``echo_range`` (4 m), or
+``echo_timeout_s`` (38 ms) when none comes, as the pigpio driver waits for
+it.  Pings faster than the farthest echoes can hear the previous ping's
+late echo as a false short range (``"crosstalk"``,
+``Simulator._echo_timing``).  The robot stands still
 during a sweep (the paper takes both scans of a pair at one robot pose)
 and moves with :meth:`Simulator.move_robot` between sweeps.
 """
@@ -48,8 +53,8 @@ from hll.sim.world import World
 PathLike = Union[str, "os.PathLike[str]"]
 
 #: Per-reading labels of what produced a reading.
-LABELS = ("static", "leg0", "leg1", "cat", "person2", "artifact")
-_STATIC, _LEG0, _LEG1, _CAT, _PERSON2, _ARTIFACT = range(6)
+LABELS = ("static", "leg0", "leg1", "cat", "person2", "artifact", "crosstalk")
+_STATIC, _LEG0, _LEG1, _CAT, _PERSON2, _ARTIFACT, _CROSSTALK = range(7)
 
 
 def _check_config(cfg: SimConfig) -> None:
@@ -62,6 +67,8 @@ def _check_config(cfg: SimConfig) -> None:
         raise ValueError("sonar: resolution, noise must be >= 0 and p_spurious in [0, 1]")
     if s.incidence_soft_deg < 0:
         raise ValueError("sonar.incidence_soft_deg must be >= 0")
+    if not (s.echo_range >= 0 and s.echo_timeout_s > 0 and s.speed_of_sound > 0):
+        raise ValueError("sonar: need echo_range >= 0, echo_timeout_s > 0, speed_of_sound > 0")
     f0, f1 = s.multipath_factor
     if not 1 <= f0 <= f1:
         raise ValueError("sonar.multipath_factor must be (low, high) with 1 <= low <= high")
@@ -138,11 +145,14 @@ class Simulator:
         self.world = world
         self.seed = seed
         # independent streams: the sensor's draws, and each actor's pace jitter
-        streams = np.random.SeedSequence(seed).spawn(4)
+        streams = np.random.SeedSequence(seed).spawn(5)
         self._rng = np.random.default_rng(streams[0])
         actor_rng = {
-            k: np.random.default_rng(q) for k, q in zip(("person", "cat", "person2"), streams[1:])
+            k: np.random.default_rng(q) for k, q in zip(("person", "cat", "person2"), streams[1:4])
         }
+        # the far echoes' draws (echo timing, late echoes): their own stream, so
+        # that the readings' draws do not depend on them
+        self._far_rng = np.random.default_rng(streams[4])
         self.time = 0.0
         self._held = 0.0  # time the actors stood frozen (``sweep(hold=True)``)
         self._pose = np.array(world.robot_pose, dtype=float)
@@ -446,12 +456,16 @@ class Simulator:
             parts.append(np.concatenate((self.person2.legs(times), np.full((n, 2, 1), r)), -1))
         return np.concatenate(parts, axis=1) if parts else np.zeros((n, 0, 3))
 
-    def _readings(self, bearings: np.ndarray, times: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-        """Ranges (N,) and label codes (N,; -1 = no echo) at the robot's pose, actor ``times``."""
-        cfg = self.config.sonar
-        rng = self._rng
+    def _candidates(self, bearings: np.ndarray, times: np.ndarray, reach: float) -> Dict[str, Any]:
+        """Every reflector's nearest cone point within ``reach`` (m), per reading.
+
+        Returns the geometry and material arrays (N, M) the range model draws
+        on: ``r``, ``inc``, ``visible`` (in reach, not occluded), the
+        materials' ``spec``, ``max_inc``, ``p_det``, ``p_mp`` (M,) and the
+        reflectors' label codes (M,).  M is 0 when nothing is in reach.
+        """
         n = len(bearings)
-        h = math.radians(cfg.half_angle_deg)
+        h = math.radians(self.config.sonar.half_angle_deg)
         pose = self._pose
         # static reflectors near enough to matter, in the sensor frame
         seg = self._seg
@@ -461,7 +475,7 @@ class Simulator:
             d = b - a
             len2 = (d * d).sum(1)
             t = np.clip(-(a * d).sum(1) / np.where(len2 > 0, len2, 1.0), 0.0, 1.0)
-            near_s = np.hypot(a[:, 0] + t * d[:, 0], a[:, 1] + t * d[:, 1]) <= cfg.max_range
+            near_s = np.hypot(a[:, 0] + t * d[:, 0], a[:, 1] + t * d[:, 1]) <= reach
             seg_s = np.hstack((a, b))[near_s]
         else:
             near_s = np.zeros(0, dtype=bool)
@@ -469,7 +483,7 @@ class Simulator:
         circ = self._circ
         if len(circ):
             cc = _rot_into(circ[:, :2], pose)
-            near_c = np.hypot(cc[:, 0], cc[:, 1]) - circ[:, 2] <= cfg.max_range
+            near_c = np.hypot(cc[:, 0], cc[:, 1]) - circ[:, 2] <= reach
             circ_s = np.column_stack((cc, circ[:, 2]))[near_c]
         else:
             near_c = np.zeros(0, dtype=bool)
@@ -483,40 +497,87 @@ class Simulator:
         labels = np.concatenate(
             (np.full(len(seg_s) + len(circ_s), _STATIC), self._label_dyn)
         ).astype(int)
-        m_total = len(mats)
-        if m_total == 0:
+        out: Dict[str, Any] = {"m": len(mats), "labels": labels}
+        if not mats:
+            return out
+        rs, inc_s, dir_s = cone_hits_segments(bearings, seg_s, h)
+        rc, inc_c, dir_c = cone_hits_circles(bearings, circ_s, h)
+        rd, inc_d, dir_d = cone_hits_circles(bearings, dyn_s, h)
+        r = np.concatenate((rs, rc.reshape(n, -1), rd.reshape(n, -1)), axis=1)
+        inc = np.concatenate((inc_s, inc_c.reshape(n, -1), inc_d.reshape(n, -1)), axis=1)
+        dirn = np.concatenate((dir_s, dir_c.reshape(n, -1), dir_d.reshape(n, -1)), axis=1)
+        reach_ok = np.isfinite(r) & (r <= reach)
+        out.update(
+            r=r,
+            inc=inc,
+            visible=reach_ok & ~self._occluded(r, dirn, seg_s, reach_ok),
+            spec=np.array([m.specular for m in mats]),
+            max_inc=np.radians([m.max_incidence_deg for m in mats]),
+            p_det=np.array([m.p_detect for m in mats]),
+            p_mp=np.array([m.p_multipath for m in mats]),
+        )
+        return out
+
+    def _echoes(
+        self, c: Dict[str, Any], n: int, rng: np.random.Generator
+    ) -> Tuple[np.ndarray, np.ndarray]:
+        """The echoes of :meth:`_candidates` ``c``: (N, 2M) ranges (inf: none) and label codes.
+
+        Columns ``:M`` are direct echoes, ``M:`` multipath artifacts of
+        specular surfaces hit too obliquely.
+        """
+        cfg = self.config.sonar
+        m_total = c["m"]
+        r, inc, spec, max_inc = c["r"], c["inc"], c["spec"], c["max_inc"]
+        inc_ok = inc <= max_inc
+        u = rng.random((2, n, m_total))
+        # diffuse backscatter weakens towards grazing incidence
+        soft = math.radians(max(cfg.incidence_soft_deg, 1e-9))
+        fade = np.where(spec, 1.0, np.clip((max_inc - inc) / soft, 0.0, 1.0))
+        echo = c["visible"] & inc_ok & (u[0] < c["p_det"] * fade)
+        ghost = c["visible"] & spec & ~inc_ok & (u[1] < c["p_mp"])
+        f0, f1 = cfg.multipath_factor
+        factor = rng.uniform(f0, f1, (n, m_total))
+        cand = np.concatenate(
+            (np.where(echo, r, np.inf), np.where(ghost, r * factor, np.inf)), axis=1
+        )
+        codes = np.concatenate((c["labels"], np.full(m_total, _ARTIFACT)))
+        return cand, codes
+
+    def _readings(
+        self, bearings: np.ndarray, times: np.ndarray, late: Optional[np.ndarray] = None
+    ) -> Tuple[np.ndarray, np.ndarray]:
+        """Ranges (N,) and label codes (N,; -1 = no echo) at the robot's pose, actor ``times``.
+
+        ``late`` (N,), if given, are the apparent ranges of the previous
+        ping's late echoes (inf: none, :meth:`_echo_timing`); one that comes
+        before a reading's own first echo is the reading (``"crosstalk"``).
+        """
+        cfg = self.config.sonar
+        rng = self._rng
+        n = len(bearings)
+        c = self._candidates(bearings, times, cfg.max_range)
+        if c["m"] == 0:
             ranges = np.full(n, np.inf)
             codes = np.full(n, -1)
         else:
-            rs, inc_s, dir_s = cone_hits_segments(bearings, seg_s, h)
-            rc, inc_c, dir_c = cone_hits_circles(bearings, circ_s, h)
-            rd, inc_d, dir_d = cone_hits_circles(bearings, dyn_s, h)
-            r = np.concatenate((rs, rc.reshape(n, -1), rd.reshape(n, -1)), axis=1)
-            inc = np.concatenate((inc_s, inc_c.reshape(n, -1), inc_d.reshape(n, -1)), axis=1)
-            dirn = np.concatenate((dir_s, dir_c.reshape(n, -1), dir_d.reshape(n, -1)), axis=1)
-            spec = np.array([m.specular for m in mats])
-            max_inc = np.radians([m.max_incidence_deg for m in mats])
-            p_det = np.array([m.p_detect for m in mats])
-            p_mp = np.array([m.p_multipath for m in mats])
-            reach = np.isfinite(r) & (r <= cfg.max_range)
-            occluded = self._occluded(r, dirn, seg_s, reach)
-            visible = reach & ~occluded
-            inc_ok = inc <= max_inc
-            u = rng.random((2, n, m_total))
-            # diffuse backscatter weakens towards grazing incidence
-            soft = math.radians(max(cfg.incidence_soft_deg, 1e-9))
-            fade = np.where(spec, 1.0, np.clip((max_inc - inc) / soft, 0.0, 1.0))
-            echo = visible & inc_ok & (u[0] < p_det * fade)
-            ghost = visible & spec & ~inc_ok & (u[1] < p_mp)
-            f0, f1 = cfg.multipath_factor
-            factor = rng.uniform(f0, f1, (n, m_total))
-            cand = np.concatenate(
-                (np.where(echo, r, np.inf), np.where(ghost, r * factor, np.inf)), axis=1
-            )
+            cand, cand_codes = self._echoes(c, n, rng)
             k = np.argmin(cand, axis=1)
             ranges = cand[np.arange(n), k]
-            codes = np.where(k < m_total, labels[k % m_total], _ARTIFACT)
+            codes = cand_codes[k]
+        if late is not None:
+            first = late < ranges
+            ranges = np.where(first, late, ranges)
+            codes = np.where(first, _CROSSTALK, codes)
         # noise, quantisation, validity, spurious readings
+        return self._finish(ranges, codes, rng)
+
+    def _finish(
+        self, ranges: np.ndarray, codes: np.ndarray, rng: np.random.Generator
+    ) -> Tuple[np.ndarray, np.ndarray]:
+        """Noise, quantisation, spurious readings and the valid span, on first returns."""
+        cfg = self.config.sonar
+        n = len(ranges)
         finite = np.isfinite(ranges)
         noise = rng.normal(0.0, 1.0, n) * (
             cfg.noise_std + cfg.noise_rel * np.where(finite, ranges, 0)
@@ -534,6 +595,44 @@ class Simulator:
         ranges = np.where(ok, np.clip(ranges, cfg.min_range, cfg.max_range), np.nan)
         codes = np.where(ok, codes, -1)
         return ranges, codes
+
+    def _echo_timing(
+        self, bearings: np.ndarray, times: np.ndarray
+    ) -> Tuple[np.ndarray, Optional[np.ndarray]]:
+        """Each reading's period (N,) and the late echoes reaching it (N,; None: none can).
+
+        The HC-SR04 holds ECHO high until the first echo it hears, from
+        anywhere within ``echo_range`` (the 80 cm cut-off is the reader's,
+        not the module's), or for ``echo_timeout_s`` when none comes; the
+        servo then steps and settles, and the next trigger waits for
+        ``ping_cycle_s`` since the last.  Sound of that ping keeps coming
+        back from farther surfaces: an echo of range R arrives ``2 R / c``
+        after its trigger, and if the next trigger came first, that reading
+        hears it as a range ``R - c P / 2`` (P: the time between the two
+        triggers).  Echoes die out beyond ``echo_range``, so only the
+        previous ping can reach a reading whenever ``P > echo_range / c``.
+
+        The echoes are drawn at the nominal reading times (``reading_period``
+        apart): the people move a few mm in the difference.
+        """
+        s, v = self.config.sonar, self.config.servo
+        n = len(bearings)
+        move = v.step_deg / 60.0 * v.sec_per_60deg
+        c = self._candidates(bearings, times, s.echo_range)
+        if c["m"]:
+            cand, _ = self._echoes(c, n, self._far_rng)
+        else:
+            cand = np.full((n, 1), np.inf)
+        first = cand.min(axis=1)
+        pulse = np.minimum(2.0 * first / s.speed_of_sound, s.echo_timeout_s)
+        period = np.maximum(v.ping_cycle_s, pulse + move + v.settle_s)
+        late: Optional[np.ndarray] = None
+        if n > 1 and float(period[:-1].min()) * s.speed_of_sound / 2.0 < s.echo_range:
+            apparent = cand[:-1] - s.speed_of_sound * period[:-1, None] / 2.0
+            # one inside the dead zone (< min_range) comes while the module still transmits
+            heard = np.where(apparent >= s.min_range, apparent, np.inf)
+            late = np.concatenate(([np.inf], heard.min(axis=1)))
+        return period, late
 
     @staticmethod
     def _occluded(r: np.ndarray, dirn: np.ndarray, seg: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -581,17 +680,24 @@ class Simulator:
         )
         order_deg = span[::-1] if reverse else span
         t0 = self.time
-        times_sweep = t0 + self.reading_period * np.arange(len(order_deg))
-        actor_sweep = np.full(len(order_deg), t0) if hold else times_sweep
-        actor_sweep = actor_sweep - self._held
+        n = len(order_deg)
         bearings = np.radians(order_deg)
-        ranges, codes = self._readings(bearings, actor_sweep)
+        times_sweep = t0 + self.reading_period * np.arange(n)
+        late = None
+        duration = self.reading_period * n
+        if self.config.sonar.echo_range > self.config.sonar.max_range:
+            nominal = (np.full(n, t0) if hold else times_sweep) - self._held
+            period, late = self._echo_timing(bearings, nominal)
+            times_sweep = t0 + np.concatenate(([0.0], np.cumsum(period[:-1])))
+            duration = float(period.sum())
+        actor_sweep = np.full(n, t0) if hold else times_sweep
+        actor_sweep = actor_sweep - self._held
+        ranges, codes = self._readings(bearings, actor_sweep, late)
         if reverse:
             bearings, ranges, codes = bearings[::-1], ranges[::-1], codes[::-1]
             times, actor_times = times_sweep[::-1], actor_sweep[::-1]
         else:
             times, actor_times = times_sweep, actor_sweep
-        duration = self.reading_period * len(order_deg)
         self.time = t0 + duration + (0.0 if v.alternate else self.flyback_s)
         actor_mid = (t0 if hold else t0 + duration / 2) - self._held
         truth = self._truth(t0, duration, times, actor_times, actor_mid, codes, hold)

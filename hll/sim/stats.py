@@ -8,9 +8,10 @@ truth) to tell real dropouts from empty space:
 
 - ``ms/sweep``: wall-clock time of one simulated sweep;
 - ``echo``: readings with an echo; ``legs``, ``static``, ``artifact``:
-  readings by label (share of all readings);
+  readings by label (share of all readings; ``crosstalk``, the late echoes
+  of fast pings, is in the returned dict only);
 - ``dropout``: share of the readings that see a static reflector within
-  range under ideal sensing but give no echo or an artifact;
+  range under ideal sensing but give no echo, an artifact or crosstalk;
 - ``both legs``: scans with at least 3 readings on each leg;
 - ``far >80``: scans whose farther leg's surface is beyond 80 cm at
   mid-sweep;
@@ -75,7 +76,8 @@ def environment_stats(
             counts.update("none" if q is None else q for q in lab)
             stat = ilab == "static"
             static_ideal += int(stat.sum())
-            dropouts += int((stat & ((lab == None) | (lab == "artifact"))).sum())  # noqa: E711
+            false = (lab == "artifact") | (lab == "crosstalk")
+            dropouts += int((stat & ((lab == None) | false)).sum())  # noqa: E711
             both += int((lab == "leg0").sum() >= 3 and (lab == "leg1").sum() >= 3)
             lr = np.asarray(scan.truth["legs_robot"])
             far += int(np.hypot(*lr.T).max() - scan.truth["leg_radius"] > 0.80)
@@ -95,6 +97,7 @@ def environment_stats(
         "legs": legs / n_read,
         "static": counts["static"] / n_read,
         "artifact": counts["artifact"] / n_read,
+        "crosstalk": counts["crosstalk"] / n_read,
         "distractor": (counts["cat"] + counts["person2"]) / n_read,
         "dropout": dropouts / max(static_ideal, 1),
         "both_legs": both / n_scans,
