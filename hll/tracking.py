@@ -327,13 +327,18 @@ def standing_fix(
     known static are searched by EFBLR (still-object limits) and the leg
     pattern nearest to ``near`` is the fix: a box or a wall end unseen
     before is not a pair of legs.  With ``follow.standing_pattern`` off,
-    the clusters themselves, grouped and placed like :func:`cluster_fix`.
+    or when the candidate nearest to ``near`` is nearer the sonar than
+    ``follow.standing_close`` (legs there are one blob in the cone), the
+    clusters themselves, grouped and placed like :func:`cluster_fix`.
     """
     cand = _leg_candidates(ex, near, gate, config, lambda k: not ex.moving[k], known)
     if not cand:
         return None
     if not config.follow.standing_pattern:
         return _grouped(ex.scan, cand, config)
+    nearest = min(cand, key=lambda c: c[0])
+    if float(np.median(ex.scan.ranges[nearest[2]])) < config.follow.standing_close:
+        return _grouped(ex.scan, cand, config)  # legs this near are one blob to EFBLR
     from hll.legs import find_leg_patterns
 
     scan = ex.scan

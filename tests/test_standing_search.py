@@ -62,14 +62,11 @@ def test_a_person_standing_for_60_s_keeps_the_track_and_the_robot_waits():
     assert still[-1].time - still[0].time >= 60.0
     waiting = still[3:]  # once the robot has closed in (it turned and stepped for two cycles)
     assert waiting[-1].time - waiting[0].time >= 45.0
-    # seen in every cycle but at most one: at 25 cm a standing pair of legs can fill the
-    # cone as one blob that EFBLR does not take for legs; the track holds through it, and
-    # the robot, which should see them well that near, does not search into them
-    assert sum(c.person_state == "unseen" for c in waiting) <= 1
+    # seen in every cycle: at 25-30 cm the standing legs fill the cone as one blob that
+    # EFBLR does not take for legs, and FollowConfig.standing_close takes the clusters
+    assert all(c.person_state in ("standing", "walking") for c in waiting)
     assert sum(c.person_state == "standing" for c in waiting) >= len(waiting) // 2
-    # it does not drive; it may turn in place to keep facing them (at 0.3 m a few cm of
-    # track jitter swing their bearing by 0.1-0.2 rad)
-    assert all(abs(c.command[0]) < 0.05 and abs(c.command[1]) < 0.2 for c in waiting)
+    assert all(abs(c.command[0]) < 0.05 and abs(c.command[1]) < 0.1 for c in waiting)
     for c in waiting:
         assert np.linalg.norm(np.subtract(c.track, c.person_truth)) < 0.3
         gap = np.linalg.norm(np.subtract(c.pose[:2], c.person_truth))
@@ -77,6 +74,21 @@ def test_a_person_standing_for_60_s_keeps_the_track_and_the_robot_waits():
     # they walk on and the robot goes on with them
     assert res.cycles[-1].pose[0] > still[-1].pose[0] + 0.4
     assert np.linalg.norm(np.subtract(res.cycles[-1].track, res.cycles[-1].person_truth)) < 0.3
+
+
+def test_a_blind_cycle_near_a_standing_person_does_not_search_into_them():
+    # the same standing person; without the close standing fix a cycle is blind at 25 cm
+    cfg = replace(NO_JITTER, follow=replace(NO_JITTER.follow, standing_close=0.0))
+    spec = ActorSpec(((1.0, 0.0), (1.8, 0.0), (2.6, 0.0)), loop=False, pause_s=80.0, phase=0.01)
+    sim = Simulator(_corridor(spec), seed=2, config=cfg)
+    res = run_loop(Spy(sim), cycles=8, method="newton", seed=2, config=cfg, log=lambda s: None)
+    blind = [c for c in res.cycles if c.person_state == "unseen"]
+    assert blind, "the case this test is about: a cycle without a fix near the person"
+    for c in blind:
+        near = np.linalg.norm(np.subtract(c.track, c.pose[:2]))
+        assert near < cfg.follow.far_range
+        assert abs(c.command[0]) < 0.05  # min_gap holds: no 0.3 m/s search at them
+    assert not sim.collided
 
 
 def test_the_static_memory_learns_a_chair_leg_and_rejects_it_as_a_fix():

@@ -157,7 +157,7 @@ FOLLOW_KEPT_IN_PAPER_LOOP: FrozenSet[str] = frozenset(
         # (C_mov, and a static cluster next to a moving one), no memory of the static world
         "cluster_margin", "stance_clusters",
         # the static memory's settings: inert with standing_fixes off
-        "standing_pattern", "walk_m",
+        "standing_pattern", "standing_close", "walk_m",
         "static_cell", "static_cycles", "static_tolerance", "static_exclude",
         # the avoidance's footprint: inert with avoid off
         "robot_radius", "clearance", "person_clear", "confirm",

@@ -71,6 +71,13 @@ class FollowConfig:
         A standing fix must be a leg pattern (EFBLR, still limits) among
         those clusters (ours): a box or wall end first seen beside the
         track is not taken for a person who stopped.
+    standing_close : float
+        Nearer than this (m, the clusters' median range) the standing fix
+        need not be a leg pattern: there the two legs fill the 30° cone as
+        one blob that EFBLR does not take for legs.  The robot came there
+        following the person, and the memory never learns static things
+        where the track is.  Source: ours; 0 switches it off.  See
+        docs/tuning.md#followconfig-standing_close.
     walk_m : float
         Distance (m; ours) the track must have moved from where it started
         before it is a person that may stand (leg_tracker's rule): a chair
@@ -162,6 +169,7 @@ class FollowConfig:
     search_gate: float = 1.5
     standing_fixes: bool = True
     standing_pattern: bool = True
+    standing_close: float = 0.35
     walk_m: float = 0.3
     static_cell: float = 0.05
     static_cycles: int = 2
