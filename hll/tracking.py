@@ -316,7 +316,12 @@ def cluster_fix(
 
 
 def standing_fix(
-    ex: LegExtraction, near, gate: float, config: Config, known: Callable[[np.ndarray], bool]
+    ex: LegExtraction,
+    near,
+    gate: float,
+    config: Config,
+    known: Callable[[np.ndarray], bool],
+    close: bool = True,
 ) -> Optional[Tuple[np.ndarray, np.ndarray]]:
     """``(position, indices)`` of a person standing near the track, or None.
 
@@ -327,9 +332,10 @@ def standing_fix(
     known static are searched by EFBLR (still-object limits) and the leg
     pattern nearest to ``near`` is the fix: a box or a wall end unseen
     before is not a pair of legs.  With ``follow.standing_pattern`` off,
-    or when the candidate nearest to ``near`` is nearer the sonar than
-    ``follow.standing_close`` (legs there are one blob in the cone), the
-    clusters themselves, grouped and placed like :func:`cluster_fix`.
+    or, with ``close``, when the candidate nearest to ``near`` is nearer
+    the sonar than ``follow.standing_close`` (legs there are one blob in
+    the cone), the clusters themselves, grouped and placed like
+    :func:`cluster_fix`.
     """
     cand = _leg_candidates(ex, near, gate, config, lambda k: not ex.moving[k], known)
     if not cand:
@@ -337,7 +343,7 @@ def standing_fix(
     if not config.follow.standing_pattern:
         return _grouped(ex.scan, cand, config)
     nearest = min(cand, key=lambda c: c[0])
-    if float(np.median(ex.scan.ranges[nearest[2]])) < config.follow.standing_close:
+    if close and float(np.median(ex.scan.ranges[nearest[2]])) < config.follow.standing_close:
         return _grouped(ex.scan, cand, config)  # legs this near are one blob to EFBLR
     from hll.legs import find_leg_patterns
 
@@ -511,7 +517,10 @@ def _scan_fix(
         def known(p: np.ndarray) -> bool:
             return smap.known(to_world(pose, p))
 
-        got = standing_fix(ex, near, near_gate, config, known)
+        # the close blob only for a track a leg pattern last fixed: one a bare cluster
+        # fix has moved (onto a wall end SCE called moving) is not held there
+        close = tracker.source in ("legs", "standing")
+        got = standing_fix(ex, near, near_gate, config, known, close)
         if got is not None:
             pos, idx = got
             d = float(np.linalg.norm(pos - near)) + f.cluster_margin

@@ -129,6 +129,38 @@ def test_the_static_memory_learns_a_chair_leg_and_rejects_it_as_a_fix():
     assert [s for _, _, s in track_scans(fresh, pose, exs, cfg)] != []
 
 
+def test_a_close_standing_blob_is_the_person_only_for_a_track_a_leg_pattern_fixed():
+    # the 60 s standing scenario without the close fix: the blind cycle, with the robot
+    # 25 cm from the standing person, and the tracker as it was before that cycle's fixes
+    import copy
+
+    off = replace(NO_JITTER, follow=replace(NO_JITTER.follow, standing_close=0.0))
+    spec = ActorSpec(((1.0, 0.0), (1.8, 0.0), (2.6, 0.0)), loop=False, pause_s=80.0, phase=0.01)
+    sim = Simulator(_corridor(spec), seed=2, config=off)
+    seen = []
+
+    def spy(tracker, pose, exs, config):
+        before = copy.deepcopy(tracker)
+        out = track_scans(tracker, pose, exs, config)
+        seen.append((before, list(pose), exs, out))
+        return out
+
+    run_loop(SimPlatform(sim), cycles=6, method="newton", seed=2, config=off,
+             log=lambda s: None, fix_source=spy)  # fmt: skip
+    blind = [(tr, pose, exs) for tr, pose, exs, out in seen if not out and tr.is_person]
+    assert blind, "the case this test is about: a blind cycle at a standing person"
+    tr, pose, exs = blind[0]
+    person = np.array([1.8, 0.0])
+    assert tr.source in ("legs", "standing")
+    fixes = track_scans(copy.deepcopy(tr), pose, exs, NO_JITTER)  # with the close fix
+    assert fixes and all(src == "standing" for _, _, src in fixes)
+    assert all(np.linalg.norm(p - person) < 0.15 for _, p, _ in fixes)
+    # a track that a bare cluster moved last (it may sit on a wall end) is not held by a blob
+    moved = copy.deepcopy(tr)
+    moved.source = "cluster"
+    assert track_scans(moved, pose, exs, NO_JITTER) == []
+
+
 def test_static_map_counts_cycles_not_points():
     m = StaticMap(cell=0.05, min_cycles=2, tolerance=0.05)
     m.add([np.array([[1.0, 1.0], [1.01, 1.01], [1.02, 1.0]])])

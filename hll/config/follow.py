@@ -76,7 +76,9 @@ class FollowConfig:
         need not be a leg pattern: there the two legs fill the 30° cone as
         one blob that EFBLR does not take for legs.  The robot came there
         following the person, and the memory never learns static things
-        where the track is.  Source: ours; 0 switches it off.  See
+        where the track is; only for a track a leg pattern fixed last (one
+        a bare cluster fix moved may sit on a wall end).  Source: ours; 0
+        switches it off.  See
         docs/tuning.md#followconfig-standing_close.
     walk_m : float
         Distance (m; ours) the track must have moved from where it started
