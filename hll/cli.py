@@ -50,6 +50,28 @@ def _config(args: argparse.Namespace) -> Config:
     return cfg
 
 
+def milliseconds(text: str) -> float:
+    """A command-line duration in milliseconds, as seconds (argparse names it in errors)."""
+    return float(text) / 1e3
+
+
+def add_ping_ms(ap: argparse.ArgumentParser) -> None:
+    """``--ping-ms`` of ``python -m hll.run`` and ``hll experiment table3``: the
+    simulated sonar's ping cycle, parsed into ``ping_s`` (seconds; None when not
+    given).  The range check is :func:`hll.config.with_sweep`'s."""
+    from hll.config import DEFAULT
+
+    ap.add_argument(
+        "--ping-ms",
+        dest="ping_s",
+        type=milliseconds,
+        default=None,
+        metavar="MS",
+        help="least time between two pings of the simulated sonar (default "
+        f"{DEFAULT.sim.servo.ping_cycle_s * 1e3:g}; both loops; on the robot: [sonar] cycle_s)",
+    )
+
+
 def _matching_arguments(p: argparse.ArgumentParser) -> None:
     """``--centres`` and ``--paper`` of ``hll match`` and ``hll plot``."""
     from hll.config import DEFAULT

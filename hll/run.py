@@ -20,6 +20,7 @@ from typing import Any, Callable, List, Optional, TextIO, Tuple
 
 import numpy as np
 
+from hll.cli import add_ping_ms
 from hll.config import DEFAULT, Config, paper_loop, with_sweep, with_track_sector
 from hll.loop import estimate_cycle, random_source, run_loop
 from hll.optimize import METHODS
@@ -63,14 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="half-width of the simulated sweep (default 90, the paper's 180°; 60 sweeps "
         "in 2/3 of the time, see the README; on the robot: [sweep] in the TOML config)",
     )
-    ap.add_argument(
-        "--ping-ms",
-        type=float,
-        default=None,
-        metavar="MS",
-        help="least time between two pings of the simulated sonar (default "
-        f"{DEFAULT.sim.servo.ping_cycle_s * 1e3:g}; both loops; on the robot: [sonar] cycle_s)",
-    )
+    add_ping_ms(ap)
     ap.add_argument(
         "--track-sector",
         type=float,
@@ -442,7 +436,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                 base,
                 step_deg=args.step_deg,
                 half_deg=args.sector_deg,
-                ping_s=None if args.ping_ms is None else args.ping_ms / 1e3,
+                ping_s=args.ping_s,
             )
         except ValueError as exc:
             print(f"hll.run: --step-deg/--sector-deg/--ping-ms: {exc}", file=sys.stderr)

@@ -45,6 +45,7 @@ import zlib
 from dataclasses import dataclass, replace
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
+from hll.cli import add_ping_ms
 from hll.config import DEFAULT, Config, paper_loop, with_sweep, with_track_sector
 from hll.experiments import command
 from hll.experiments.campaign import execute, progress
@@ -618,14 +619,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         default=None,
         help="half-width of the simulated sweep (default 90, the paper's 180°; our loop only)",
     )
-    ap.add_argument(
-        "--ping-ms",
-        type=float,
-        default=None,
-        metavar="MS",
-        help="least time between two pings of the simulated sonar (default "
-        f"{DEFAULT.sim.servo.ping_cycle_s * 1e3:g}; both loops; on the robot: [sonar] cycle_s)",
-    )
+    add_ping_ms(ap)
     ap.add_argument(
         "--track-sector",
         type=float,
@@ -650,7 +644,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             cfg,
             step_deg=a.step_deg,
             half_deg=a.sector_deg,
-            ping_s=None if a.ping_ms is None else a.ping_ms / 1e3,
+            ping_s=a.ping_s,
         )
         cfg = with_track_sector(cfg, a.track_sector)
     except ValueError as exc:
