@@ -304,7 +304,11 @@ def cluster_fix(
     ``near``.  The nearest to ``near``, with any other such cluster within
     ``2 * wid[1]`` of it (the other leg), is the fix.  Static clusters
     count only as a stance leg: taken as fixes, chairs and boxes capture
-    the track (a standing person's come from :func:`standing_fix`).
+    the track (a standing person's come from :func:`standing_fix`).  A
+    stance leg is only the other leg of a moving cluster of the fix (with
+    ``follow.stance_alone`` off, the default): a chair leg beside the
+    person's swinging leg is "next to a moving one" too, and alone it is
+    taken where the person has walked out of the sonar's reach.
     """
     stance = config.follow.stance_clusters
 
@@ -312,7 +316,14 @@ def cluster_fix(
         return bool(ex.moving[k] or (stance and _stance(ex, k)))
 
     cand = _leg_candidates(ex, near, gate, config, keep)
-    return _grouped(ex.scan, cand, config) if cand else None
+    if not cand:
+        return None
+    if config.follow.stance_alone:
+        return _grouped(ex.scan, cand, config)
+    moving = [c for c in cand if ex.moving[ex.clusters.labels[c[2][0]]]]
+    if not moving:
+        return None
+    return _grouped(ex.scan, cand, config, anchor=min(moving, key=lambda c: c[0]))
 
 
 def standing_fix(
@@ -392,11 +403,11 @@ def _leg_candidates(
     return cand
 
 
-def _grouped(scan: Scan, cand, config: Config) -> Tuple[np.ndarray, np.ndarray]:
-    """The nearest candidate and any other within ``2 * wid[1]`` of it (the other leg), placed."""
+def _grouped(scan: Scan, cand, config: Config, anchor=None) -> Tuple[np.ndarray, np.ndarray]:
+    """``anchor`` (default: the nearest candidate) and the others within ``2 * wid[1]``, placed."""
     cand = sorted(cand, key=lambda c: c[0])
-    anchor, wid_max = cand[0][1], config.legs.wid[1]
-    idx = np.concatenate([c[2] for c in cand if np.linalg.norm(c[1] - anchor) <= 2 * wid_max])
+    at, wid_max = (cand[0] if anchor is None else anchor)[1], config.legs.wid[1]
+    idx = np.concatenate([c[2] for c in cand if np.linalg.norm(c[1] - at) <= 2 * wid_max])
     return _place(scan, idx, config), idx
 
 

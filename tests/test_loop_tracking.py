@@ -83,6 +83,44 @@ def test_cluster_fix_does_not_take_a_long_wall():
         assert cluster_fix(ex, np.array([0.45, 0.0]), 0.6, DEFAULT) is None
 
 
+def _two_arcs():
+    """A leg-sized arc ahead (cluster 0) and another 0.35 m to its left (cluster 1), real DBSCAN."""
+    from hll.clustering import cluster_scan
+    from hll.pipeline import LegExtraction
+    from hll.scan import Scan
+
+    deg = np.arange(-90.0, 91.0, 3.0)
+    r = np.full(deg.size, np.nan)
+    r[(deg >= -12) & (deg <= 12)] = 0.45
+    r[(deg >= 30) & (deg <= 42)] = 0.5
+    scan = Scan(np.radians(deg), r, 0.0)
+    cl = cluster_scan(scan, DEFAULT.cluster)
+    assert cl.n_clusters == 2 and cl.centroids[1, 1] > 0.2
+
+    def ex(moving, stance):
+        return LegExtraction(scan, cl, np.array(moving), scan, stance=np.array(stance))
+
+    return ex, cl
+
+
+def test_a_stance_cluster_is_a_fix_only_beside_a_moving_one():
+    ex, cl = _two_arcs()
+    near = cl.centroids[1] + [0.05, 0.05]  # the track is at the static cluster
+    # a moving leg with the stance leg beside it: one fix of both, anchored on the moving one
+    pos, idx = cluster_fix(ex([True, False], [False, True]), near, 0.6, DEFAULT)
+    assert set(idx) == set(np.flatnonzero(cl.labels >= 0))
+    assert cl.centroids[0, 1] < pos[1] < cl.centroids[1, 1]
+    # the moving cluster out of the gate: the stance cluster alone is no fix (a chair
+    # leg beside the person's swinging leg is "next to a moving one" too)
+    alone = ex([True, False], [False, True])
+    assert cluster_fix(alone, near, 0.2, DEFAULT) is None
+    assert cluster_fix(ex([False, False], [False, True]), near, 0.6, DEFAULT) is None
+    # as before the rule (the paper's loop): it was a fix by itself
+    old = replace(DEFAULT, follow=replace(DEFAULT.follow, stance_alone=True))
+    pos, idx = cluster_fix(alone, near, 0.2, old)
+    assert set(idx) == set(np.flatnonzero(cl.labels == 1))
+
+
 def test_far_fixes_are_trusted_less():
     f = DEFAULT.follow
     sim = Simulator("corridor", seed=0)

@@ -135,6 +135,9 @@ FOLLOW_BEYOND_PAPER: Dict[str, Any] = {
     "lost_cycles": 3,
     # nor obstacle avoidance: the paper's robot drives its command
     "avoid": False,
+    # a lone stance cluster as a cluster fix, as before the rule (the paper has no
+    # cluster fixes; this keeps its loop's Table III figures as they were measured)
+    "stance_alone": True,
 }
 """The :class:`FollowConfig` settings that go beyond the paper's loop, each with the paper's value.
 

@@ -145,6 +145,12 @@ class FollowConfig:
     stance_clusters : bool
         Let a static cluster next to a moving one (a stance leg) be a
         cluster fix too, not only moving clusters.
+    stance_alone : bool
+        Let such a stance cluster be a cluster fix by itself.  Off (ours):
+        only as the other leg of a moving cluster in the fix, since a chair
+        leg beside the person's swinging leg is also next to a moving one
+        (:func:`hll.tracking.cluster_fix`).  See
+        docs/tuning.md#followconfig-stance_alone.
     cluster_margin : float
         Handicap (m) of a cluster fix against a leg pattern when the loop
         picks the fix nearest to the track (:func:`hll.loop.track_scans`).
@@ -181,6 +187,7 @@ class FollowConfig:
     gate: Tuple[float, float] = (0.3, 1.0)
     cluster_margin: float = 0.1
     stance_clusters: bool = True
+    stance_alone: bool = False
     min_gap: float = 0.3
     avoid: bool = True
     robot_radius: float = 0.12
