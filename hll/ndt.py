@@ -206,9 +206,8 @@ class NDTGrid:
             key = ij[:, 1] * self.nx + ij[:, 0]
             order = np.argsort(key, kind="stable")  # cells by key, members in index order
             ks = key[order]
-            cuts = np.flatnonzero(ks[1:] != ks[:-1]) + 1
-            starts, ends = np.r_[0, cuts], np.r_[cuts, len(ks)]
-            for a, b in zip(starts.tolist(), ends.tolist()):
+            cuts = (np.flatnonzero(ks[1:] != ks[:-1]) + 1).tolist()
+            for a, b in zip([0] + cuts, cuts + [len(ks)]):
                 if b - a < config.min_points:
                     continue  # ransac_gaussian would refuse it without drawing
                 members = order[a:b]
