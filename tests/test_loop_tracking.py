@@ -84,7 +84,7 @@ def test_cluster_fix_does_not_take_a_long_wall():
 
 
 def _two_arcs():
-    """A leg-sized arc ahead (cluster 0) and another 0.35 m to its left (cluster 1), real DBSCAN."""
+    """A leg-sized arc ahead (cluster 0) and one ~0.3 m to its left (cluster 1): real DBSCAN."""
     from hll.clustering import cluster_scan
     from hll.pipeline import LegExtraction
     from hll.scan import Scan
