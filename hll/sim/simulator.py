@@ -202,8 +202,8 @@ class Simulator:
         v = cfg.servo
         n = int(math.floor((v.stop_deg - v.start_deg) / v.step_deg + 1e-9)) + 1
         self._bearings_deg = v.start_deg + v.step_deg * np.arange(n)
-        move = v.step_deg / 60.0 * v.sec_per_60deg
-        self.reading_period = max(v.ping_cycle_s, move + v.settle_s)
+        self._step_move_s = v.step_deg / 60.0 * v.sec_per_60deg  # the servo's one step
+        self.reading_period = max(v.ping_cycle_s, self._step_move_s + v.settle_s)
         self.flyback_s = (v.stop_deg - v.start_deg) / 60.0 * v.sec_per_60deg + v.settle_s
 
     # -- robot -------------------------------------------------------------------
@@ -617,7 +617,6 @@ class Simulator:
         """
         s, v = self.config.sonar, self.config.servo
         n = len(bearings)
-        move = v.step_deg / 60.0 * v.sec_per_60deg
         c = self._candidates(bearings, times, s.echo_range)
         if c["m"]:
             cand, _ = self._echoes(c, n, self._far_rng)
@@ -625,7 +624,7 @@ class Simulator:
             cand = np.full((n, 1), np.inf)
         first = cand.min(axis=1)
         pulse = np.minimum(2.0 * first / s.speed_of_sound, s.echo_timeout_s)
-        period = np.maximum(v.ping_cycle_s, pulse + move + v.settle_s)
+        period = np.maximum(v.ping_cycle_s, pulse + self._step_move_s + v.settle_s)
         late: Optional[np.ndarray] = None
         if n > 1 and float(period[:-1].min()) * s.speed_of_sound / 2.0 < s.echo_range:
             apparent = cand[:-1] - s.speed_of_sound * period[:-1, None] / 2.0
