@@ -63,3 +63,16 @@ def test_newton_match(benchmark, cloud):
     cur = cloud + [0.02, -0.01]
     loc = benchmark(match_points, cloud, cur, x0=[0.0, 0.0, 0.0])
     assert loc.ok
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_grid_build(benchmark, backend, cloud, monkeypatch):
+    """NDTGrid from a leg cloud: four grids binned, RANSAC/GD of every cell in one
+    kernel call (``ransac_cells``), the likelihood field built."""
+    from hll import ndt
+
+    benchmark.group = "NDTGrid build (~30 points)"
+    mod = importlib.import_module("hll._core" if backend == "cython" else "hll._core_py")
+    monkeypatch.setattr(ndt, "core", mod)
+    grid = benchmark(lambda: ndt.NDTGrid(cloud).field)
+    assert grid is not None

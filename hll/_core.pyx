@@ -8,8 +8,9 @@
     gradient and Hessian for Newton's method.
 ``gsa_velocity``
     One DNLGSA / CEDNLGSA move of a whole population (paper Eqs. 10, 16-18).
-``ransac_cell``
-    RANSAC/GD of one grid cell, the grid build's hot loop (``hll.ndt``).
+``ransac_cell``, ``ransac_cells``
+    RANSAC/GD of one grid cell, and of all the cells of a grid build in one
+    call (``hll.ndt``).
 
 Compiler directives (bounds checks off, C division, ...) are set once, in
 ``setup.py``.  Inputs are validated by the Python layer (``hll.ndt``);
@@ -376,6 +377,79 @@ cdef inline double _d2(double x, double y, const double* m, const double* c) noe
     return (c[2] * dx * dx - 2.0 * c[1] * dx * dy + c[0] * dy * dy) / det
 
 
+cdef Py_ssize_t _ransac(const double[:, ::1] pts, const long[:, ::1] idx, double narrowness,
+                        double min_var, double chi2, double consistency, int refits,
+                        Py_ssize_t min_points, double* m, double* c, unsigned char* mask,
+                        unsigned char* again) noexcept nogil:
+    """RANSAC/GD of one cell into m (2,), c = (c00, c01, c11) and mask (n,); inliers or 0."""
+    cdef Py_ssize_t n = pts.shape[0], h, i, j, it, cnt, cnt2
+    cdef double whole_m[2]
+    cdef double whole_c[3]
+    cdef double hx, hy, sxx, sxy, syy, dx, dy, logdet, cost, best_cost = 0.0
+    cdef double outlier_cost, pc
+    cdef double bm[2]
+    cdef double bc[3]
+    cdef bint same
+    if n < min_points:
+        return 0
+    _fit(pts, NULL, 1.0, narrowness, min_var, whole_m, whole_c)
+    outlier_cost = chi2 + log(whole_c[0] * whole_c[2] - whole_c[1] * whole_c[1])
+    for h in range(idx.shape[0]):
+        hx = (pts[idx[h, 0], 0] + pts[idx[h, 1], 0] + pts[idx[h, 2], 0]) / 3.0
+        hy = (pts[idx[h, 0], 1] + pts[idx[h, 1], 1] + pts[idx[h, 2], 1]) / 3.0
+        sxx = 0.0
+        sxy = 0.0
+        syy = 0.0
+        for j in range(3):
+            dx = pts[idx[h, j], 0] - hx
+            dy = pts[idx[h, j], 1] - hy
+            sxx += dx * dx
+            sxy += dx * dy
+            syy += dy * dy
+        _floor_cov(sxx / 3.0, sxy / 3.0, syy / 3.0, narrowness, min_var, c)
+        m[0] = hx
+        m[1] = hy
+        logdet = log(c[0] * c[2] - c[1] * c[1])
+        cost = 0.0
+        for i in range(n):
+            pc = _d2(pts[i, 0], pts[i, 1], m, c) + logdet
+            cost += pc if pc < outlier_cost else outlier_cost
+        if h == 0 or cost < best_cost:
+            best_cost = cost
+            bm[0] = hx
+            bm[1] = hy
+            bc[0] = c[0]
+            bc[1] = c[1]
+            bc[2] = c[2]
+    logdet = log(bc[0] * bc[2] - bc[1] * bc[1])
+    m[0] = bm[0]
+    m[1] = bm[1]
+    c[0] = bc[0]
+    c[1] = bc[1]
+    c[2] = bc[2]
+    cnt = 0
+    for i in range(n):
+        mask[i] = _d2(pts[i, 0], pts[i, 1], bm, bc) + logdet <= outlier_cost
+        cnt += mask[i]
+    for it in range(refits):
+        if cnt < min_points:
+            break
+        _fit(pts, mask, consistency, narrowness, min_var, m, c)
+        cnt2 = 0
+        same = True
+        for i in range(n):
+            again[i] = _d2(pts[i, 0], pts[i, 1], m, c) <= chi2
+            cnt2 += again[i]
+            if again[i] != mask[i]:
+                same = False
+        if same or cnt2 < min_points or it == refits - 1:
+            break
+        for i in range(n):
+            mask[i] = again[i]
+        cnt = cnt2
+    return cnt if cnt >= min_points else 0
+
+
 def ransac_cell(const double[:, ::1] pts, const long[:, ::1] idx, double narrowness,
                 double min_var, double chi2, double consistency, int refits, int min_points,
                 double[::1] mean_out, double[:, ::1] cov_out, unsigned char[::1] mask_out):
@@ -385,82 +459,16 @@ def ransac_cell(const double[:, ::1] pts, const long[:, ::1] idx, double narrown
     covariance (2, 2) and inlier mask (n,); returns the number of inliers,
     or 0 when the cell has no valid distribution.
     """
-    cdef Py_ssize_t n = pts.shape[0], h, i, j, best = 0, it, cnt, cnt2
+    cdef Py_ssize_t n = pts.shape[0], cnt
     cdef double m[2]
     cdef double c[3]
-    cdef double whole_m[2]
-    cdef double whole_c[3]
-    cdef double hx, hy, sxx, sxy, syy, dx, dy, logdet, cost, best_cost = 0.0
-    cdef double outlier_cost, pc
-    cdef double bm[2]
-    cdef double bc[3]
-    cdef bint same
-    cdef unsigned char* mask
-    cdef unsigned char* again
     if n < min_points:
         return 0
-    mask = &mask_out[0]
-    again_arr = np.empty(n, dtype=np.uint8)
-    cdef unsigned char[::1] again_v = again_arr
-    again = &again_v[0]
+    cdef unsigned char[::1] again = np.empty(n, dtype=np.uint8)
     with nogil:
-        _fit(pts, NULL, 1.0, narrowness, min_var, whole_m, whole_c)
-        outlier_cost = chi2 + log(whole_c[0] * whole_c[2] - whole_c[1] * whole_c[1])
-        for h in range(idx.shape[0]):
-            hx = (pts[idx[h, 0], 0] + pts[idx[h, 1], 0] + pts[idx[h, 2], 0]) / 3.0
-            hy = (pts[idx[h, 0], 1] + pts[idx[h, 1], 1] + pts[idx[h, 2], 1]) / 3.0
-            sxx = 0.0
-            sxy = 0.0
-            syy = 0.0
-            for j in range(3):
-                dx = pts[idx[h, j], 0] - hx
-                dy = pts[idx[h, j], 1] - hy
-                sxx += dx * dx
-                sxy += dx * dy
-                syy += dy * dy
-            _floor_cov(sxx / 3.0, sxy / 3.0, syy / 3.0, narrowness, min_var, c)
-            m[0] = hx
-            m[1] = hy
-            logdet = log(c[0] * c[2] - c[1] * c[1])
-            cost = 0.0
-            for i in range(n):
-                pc = _d2(pts[i, 0], pts[i, 1], m, c) + logdet
-                cost += pc if pc < outlier_cost else outlier_cost
-            if h == 0 or cost < best_cost:
-                best_cost = cost
-                best = h
-                bm[0] = hx
-                bm[1] = hy
-                bc[0] = c[0]
-                bc[1] = c[1]
-                bc[2] = c[2]
-        logdet = log(bc[0] * bc[2] - bc[1] * bc[1])
-        m[0] = bm[0]
-        m[1] = bm[1]
-        c[0] = bc[0]
-        c[1] = bc[1]
-        c[2] = bc[2]
-        cnt = 0
-        for i in range(n):
-            mask[i] = _d2(pts[i, 0], pts[i, 1], bm, bc) + logdet <= outlier_cost
-            cnt += mask[i]
-        for it in range(refits):
-            if cnt < min_points:
-                break
-            _fit(pts, mask, consistency, narrowness, min_var, m, c)
-            cnt2 = 0
-            same = True
-            for i in range(n):
-                again[i] = _d2(pts[i, 0], pts[i, 1], m, c) <= chi2
-                cnt2 += again[i]
-                if again[i] != mask[i]:
-                    same = False
-            if same or cnt2 < min_points or it == refits - 1:
-                break
-            for i in range(n):
-                mask[i] = again[i]
-            cnt = cnt2
-    if cnt < min_points:
+        cnt = _ransac(pts, idx, narrowness, min_var, chi2, consistency, refits, min_points,
+                      m, c, &mask_out[0], &again[0])
+    if cnt == 0:
         return 0
     mean_out[0] = m[0]
     mean_out[1] = m[1]
@@ -469,3 +477,60 @@ def ransac_cell(const double[:, ::1] pts, const long[:, ::1] idx, double narrown
     cov_out[1, 0] = c[1]
     cov_out[1, 1] = c[2]
     return cnt
+
+
+def ransac_cells(const double[:, ::1] pts, const Py_ssize_t[::1] starts,
+                 const long[:, ::1] hyp, const Py_ssize_t[::1] hyp_starts, double narrowness,
+                 double min_var, double chi2, double consistency, int refits, int min_points,
+                 double[:, ::1] means_out, double[:, :, ::1] covs_out,
+                 Py_ssize_t[::1] counts_out, unsigned char[::1] mask_out):
+    """RANSAC/GD of many cells in one call (the grid build, ``hll.ndt.NDTGrid``), in place.
+
+    Cell k holds the points ``pts[starts[k]:starts[k + 1]]`` and is fitted as
+    :func:`ransac_cell` with the hypotheses ``hyp[hyp_starts[k]:hyp_starts[k + 1]]``;
+    an empty range means every 3-point subset in lexicographic order.
+    Writes each cell's mean, covariance and inlier count (0: no valid
+    distribution, its mask all 0) and the points' inlier mask.
+    """
+    cdef Py_ssize_t K = starts.shape[0] - 1, k, a, b, n, i, j, l, h, most = 0, cnt
+    cdef double m[2]
+    cdef double c[3]
+    for k in range(K):
+        n = starts[k + 1] - starts[k]
+        if hyp_starts[k + 1] == hyp_starts[k] and n >= 3:
+            most = max(most, n * (n - 1) * (n - 2) // 6)
+    cdef long[:, ::1] every = np.empty((max(most, 1), 3), dtype=np.int_)
+    cdef unsigned char[::1] again = np.empty(max(pts.shape[0], 1), dtype=np.uint8)
+    with nogil:
+        for k in range(K):
+            a = starts[k]
+            b = starts[k + 1]
+            n = b - a
+            cnt = 0
+            if n >= min_points and n > 0:
+                if hyp_starts[k + 1] > hyp_starts[k]:
+                    cnt = _ransac(pts[a:b], hyp[hyp_starts[k]:hyp_starts[k + 1]], narrowness,
+                                  min_var, chi2, consistency, refits, min_points, m, c,
+                                  &mask_out[a], &again[a])
+                elif n >= 3:
+                    h = 0
+                    for i in range(n):
+                        for j in range(i + 1, n):
+                            for l in range(j + 1, n):
+                                every[h, 0] = i
+                                every[h, 1] = j
+                                every[h, 2] = l
+                                h += 1
+                    cnt = _ransac(pts[a:b], every[:h], narrowness, min_var, chi2, consistency,
+                                  refits, min_points, m, c, &mask_out[a], &again[a])
+            counts_out[k] = cnt
+            if cnt == 0:
+                for i in range(a, b):
+                    mask_out[i] = 0
+            else:
+                means_out[k, 0] = m[0]
+                means_out[k, 1] = m[1]
+                covs_out[k, 0, 0] = c[0]
+                covs_out[k, 0, 1] = c[1]
+                covs_out[k, 1, 0] = c[1]
+                covs_out[k, 1, 1] = c[2]

@@ -2,7 +2,8 @@
 
 Selected with ``HLL_PURE=1``; the tests compare it with the compiled module.
 Sections as there: the sNDT likelihood field (``LikelihoodField``), the GSA
-velocity update (``gsa_velocity``) and RANSAC/GD of one cell (``ransac_cell``).
+velocity update (``gsa_velocity``) and RANSAC/GD of one cell (``ransac_cell``)
+or of a whole grid build's cells (``ransac_cells``).
 """
 
 from __future__ import annotations
@@ -236,3 +237,49 @@ def ransac_cell(
     cov_out[:, :] = [[c[0], c[1]], [c[1], c[2]]]
     mask_out[:] = mask
     return cnt
+
+
+def ransac_cells(
+    pts,
+    starts,
+    hyp,
+    hyp_starts,
+    narrowness,
+    min_var,
+    chi2,
+    consistency,
+    refits,
+    min_points,
+    means_out,
+    covs_out,
+    counts_out,
+    mask_out,
+):
+    """RANSAC/GD of many cells in one call (twin of hll._core's), in place.
+
+    Cell k is ``pts[starts[k]:starts[k + 1]]`` with the hypotheses
+    ``hyp[hyp_starts[k]:hyp_starts[k + 1]]`` (empty: every 3-subset in
+    lexicographic order).
+    """
+    for k in range(len(starts) - 1):
+        a, b = int(starts[k]), int(starts[k + 1])
+        n = b - a
+        cnt = 0
+        if n >= min_points and n > 0:
+            h0, h1 = int(hyp_starts[k]), int(hyp_starts[k + 1])
+            idx = hyp[h0:h1] if h1 > h0 else _triples(n)
+            if len(idx):
+                cnt = ransac_cell(
+                    pts[a:b], idx, narrowness, min_var, chi2, consistency, refits, min_points,
+                    means_out[k], covs_out[k], mask_out[a:b],
+                )  # fmt: skip
+        counts_out[k] = cnt
+        if cnt == 0:
+            mask_out[a:b] = 0
+
+
+def _triples(n):
+    """Every 3-subset of range(n), (C(n, 3), 3), in lexicographic order."""
+    from itertools import combinations
+
+    return np.array(list(combinations(range(n), 3)), dtype=np.int_).reshape(-1, 3)

@@ -14,10 +14,10 @@ overlap.  The score kernels live in ``hll._core`` (Cython) and
 
 from __future__ import annotations
 
-from functools import cache
+from functools import cache, cached_property
 from itertools import combinations
 from math import comb
-from typing import List, Optional, Sequence, Tuple, Union
+from typing import Any, Optional, Sequence, Tuple, Union
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -107,16 +107,13 @@ def ransac_gaussian(
     n = len(pts)
     if n < config.min_points:
         return None
-    if comb(n, 3) <= config.ransac_exhaustive_max:
+    idx = _hypotheses(n, config, rng)
+    if not len(idx):
         idx = _all_triples(n)
-    else:
-        idx = np.ascontiguousarray(
-            np.argsort(rng.random((config.ransac_hypotheses, n)), axis=1)[:, :3], dtype=np.int_
-        )
     mean, cov, mask = np.empty(2), np.empty((2, 2)), np.empty(n, dtype=np.uint8)
     count = core.ransac_cell(
         np.ascontiguousarray(pts, dtype=np.float64),
-        idx,
+        np.ascontiguousarray(idx, dtype=np.int_),
         config.narrowness,
         config.min_std**2,
         config.ransac_chi2,
@@ -128,6 +125,27 @@ def ransac_gaussian(
         mask,
     )
     return None if count == 0 else (mean, cov, mask.astype(bool))
+
+
+def _hypotheses(n: int, config: NDTConfig, rng: np.random.Generator) -> np.ndarray:
+    """RANSAC/GD's random 3-point hypotheses of an n-point cell, (H, 3); (0, 3) when
+    every subset is tried (``ransac_exhaustive_max``)."""
+    if comb(n, 3) <= config.ransac_exhaustive_max:
+        return np.empty((0, 3), dtype=np.int_)
+    return np.argsort(rng.random((config.ransac_hypotheses, n)), axis=1)[:, :3]
+
+
+def _random_hypotheses(sizes: np.ndarray, config: NDTConfig) -> Tuple[np.ndarray, np.ndarray]:
+    """The random hypotheses of cells of these sizes, drawn in cell order from a new
+    ``ransac_seed`` generator, concatenated, and where each cell's start (K + 1,)."""
+    starts = np.zeros(len(sizes) + 1, dtype=np.intp)
+    big = [comb(n, 3) > config.ransac_exhaustive_max for n in sizes.tolist()]
+    if not any(big):  # the usual case: a generator costs more than the cells' RANSAC
+        return np.empty((0, 3), dtype=np.int_), starts
+    rng = np.random.default_rng(config.ransac_seed)
+    hyps = [_hypotheses(int(n), config, rng) for n in sizes]
+    np.cumsum([len(h) for h in hyps], out=starts[1:])
+    return np.ascontiguousarray(np.concatenate(hyps), dtype=np.int_), starts
 
 
 @cache
@@ -176,6 +194,11 @@ class NDTGrid:
     def __init__(self, points: ArrayLike, config: NDTConfig = NDTConfig()) -> None:
         if not 0 < config.cell_size < np.inf:
             raise ValueError(f"cell_size must be finite and > 0, got {config.cell_size!r}")
+        if config.min_points < 3 or config.ransac_hypotheses < 1:
+            raise ValueError(
+                "a cell's normal distribution needs min_points >= 3 and ransac_hypotheses >= 1, "
+                f"got {config.min_points} and {config.ransac_hypotheses}"
+            )
         pts = as_points(points, "reference points")
         if len(pts) and np.abs(pts).max() > MAX_CELLS * config.cell_size:
             raise ValueError(
@@ -186,7 +209,6 @@ class NDTGrid:
         self.points = pts
         self.cell_size = s = float(config.cell_size)
         self.inliers = np.zeros(len(pts), dtype=bool)
-        rng = np.random.default_rng(config.ransac_seed)
         if len(pts):
             base = np.floor(pts.min(axis=0) / s) * s - s
             extent = pts.max(axis=0) - base
@@ -194,41 +216,48 @@ class NDTGrid:
             base, extent = np.zeros(2), np.zeros(2)
         self.origins = base - GRID_SHIFTS * s
         self.nx, self.ny = (int(v) for v in np.floor(extent / s + 0.5) + 2)
-        means: List[np.ndarray] = []
-        covs: List[np.ndarray] = []
-        grids: List[int] = []
-        cells: List[Tuple[int, int, int]] = []
-        inv_cell = 1.0 / s
-        for g in range(4):
-            if not len(pts):
-                break
-            ij = ((pts - self.origins[g]) * inv_cell).astype(np.intp)
-            key = ij[:, 1] * self.nx + ij[:, 0]
-            order = np.argsort(key, kind="stable")  # cells by key, members in index order
-            ks = key[order]
-            cuts = (np.flatnonzero(ks[1:] != ks[:-1]) + 1).tolist()
-            for a, b in zip([0] + cuts, cuts + [len(ks)]):
-                if b - a < config.min_points:
-                    continue  # ransac_gaussian would refuse it without drawing
-                members = order[a:b]
-                k = int(ks[a])
-                fit = ransac_gaussian(pts[members], config, rng)
-                if fit is None:
-                    continue
-                mean, cov, mask = fit
-                cells.append((g, k % self.nx, k // self.nx))
-                means.append(mean)
-                covs.append(cov)
-                grids.append(g)
-                self.inliers[members[mask]] = True
-        self.cells = np.array(cells, dtype=np.int64).reshape(-1, 3)
-        self.means = np.array(means, dtype=np.float64).reshape(-1, 2)
-        self.covs = np.array(covs, dtype=np.float64).reshape(-1, 2, 2)
-        self.grid_index = np.array(grids, dtype=np.intp)
+        # the cells of the four grids with at least min_points points, grid by
+        # grid and by key, each cell's points in index order (one stable sort
+        # of the four grids' keys); RANSAC/GD of them all in one kernel call
+        nxy = self.nx * self.ny
+        ij = ((pts[None, :, :] - self.origins[:, None, :]) * (1.0 / s)).astype(np.int64)
+        key = (ij[:, :, 1] * self.nx + ij[:, :, 0] + np.arange(4)[:, None] * nxy).ravel()
+        order = np.argsort(key, kind="stable")
+        ks = key[order]
+        edges = np.concatenate(([0], np.flatnonzero(ks[1:] != ks[:-1]) + 1, [len(ks)]))
+        lengths = np.diff(edges)
+        kept = lengths >= config.min_points  # ransac_gaussian would refuse the rest undrawn
+        members = order[np.repeat(kept, lengths)] % max(len(pts), 1)
+        sizes = lengths[kept]
+        keys = ks[edges[:-1][kept]]
+        k = len(sizes)
+        starts = np.zeros(k + 1, dtype=np.intp)
+        np.cumsum(sizes, out=starts[1:])
+        hyp, hyp_starts = _random_hypotheses(sizes, config)
+        means, covs = np.empty((k, 2)), np.empty((k, 2, 2))
+        counts, mask = np.empty(k, dtype=np.intp), np.empty(len(members), dtype=np.uint8)
+        core.ransac_cells(
+            np.ascontiguousarray(pts[members]), starts, hyp,
+            hyp_starts, config.narrowness, config.min_std**2, config.ransac_chi2,
+            _gate_consistency(config.ransac_chi2), config.ransac_refits, config.min_points,
+            means, covs, counts, mask,
+        )  # fmt: skip
+        ok = counts > 0
+        g, cell = np.divmod(keys[ok], nxy)
+        self.cells = np.column_stack((g, cell % self.nx, cell // self.nx)).reshape(-1, 3)
+        self.means = means[ok]
+        self.covs = covs[ok]
+        self.grid_index = g.astype(np.intp)
+        self.inliers[members[mask.astype(bool)]] = True
+
+    @cached_property
+    def field(self) -> Any:
+        """The compiled (or pure) likelihood field of the cells, built on first use:
+        RANSAC/GF needs only the inliers."""
         inv = _inverse2(self.covs)
         icov = np.column_stack((inv[:, 0, 0], inv[:, 0, 1], inv[:, 1, 1]))
-        self.field = core.LikelihoodField(
-            s, self.origins, self.nx, self.ny, self.cells, self.means, icov
+        return core.LikelihoodField(
+            self.cell_size, self.origins, self.nx, self.ny, self.cells, self.means, icov
         )
 
     @property

@@ -146,6 +146,77 @@ def test_empty_and_bad_reference():
 
 
 @pytest.mark.skipif(PURE, reason="compiled twin not selected (HLL_PURE=1)")
+@pytest.mark.parametrize("seed", range(8))
+def test_ransac_cells_twins_agree(seed):
+    """The batched kernel: cells of 1-24 points (exhaustive and random hypotheses,
+    some refused), both backends, the same counts, masks and distributions."""
+    from hll import _core, _core_py
+    from hll.ndt import _gate_consistency
+
+    rng = np.random.default_rng(seed)
+    sizes = rng.integers(1, 25, 9)
+    pts = np.concatenate([rng.normal(rng.uniform(-1, 1, 2), 0.01, (n, 2)) for n in sizes])
+    pts[rng.random(len(pts)) < 0.15] += rng.uniform(-0.05, 0.05, 2)  # outliers
+    starts = np.concatenate(([0], np.cumsum(sizes))).astype(np.intp)
+    hyps = [np.argsort(rng.random((35, n)), axis=1)[:, :3] if n > 9 else np.empty((0, 3))
+            for n in sizes]  # fmt: skip
+    hyp = np.ascontiguousarray(np.concatenate(hyps), dtype=np.int_)
+    hyp_starts = np.concatenate(([0], np.cumsum([len(h) for h in hyps]))).astype(np.intp)
+    outs = []
+    for mod in (_core, _core_py):
+        k = len(sizes)
+        m, c = np.full((k, 2), np.nan), np.full((k, 2, 2), np.nan)
+        cnt, mask = np.empty(k, dtype=np.intp), np.empty(len(pts), dtype=np.uint8)
+        args = (pts, starts, hyp, hyp_starts, 0.5, 2.5e-5, 5.991, _gate_consistency(5.991), 5, 3)
+        mod.ransac_cells(*args, m, c, cnt, mask)
+        outs.append((cnt, m, c, mask))
+    (ca, ma, cva, ka), (cb, mb, cvb, kb) = outs
+    np.testing.assert_array_equal(ca, cb)
+    np.testing.assert_array_equal(ka, kb)
+    assert (ca[sizes < 3] == 0).all() and (ca > 0).sum() >= 5
+    for j in range(len(pts)):  # a refused cell's points are no one's inliers
+        cell = np.searchsorted(starts, j, side="right") - 1
+        assert ka[j] == 0 or ca[cell] > 0
+    ok = ca > 0
+    np.testing.assert_allclose(ma[ok], mb[ok], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(cva[ok], cvb[ok], rtol=1e-10, atol=1e-16)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_grid_build_is_the_cell_by_cell_construction(seed):
+    """NDTGrid's one-call build equals RANSAC/GD run on each cell of each grid in
+    turn (grid by grid, cells by key, one generator), cells big enough for random
+    hypotheses included."""
+    rng = np.random.default_rng(seed)
+    pts = np.concatenate([rng.normal([0.4, 0.1], 0.02, (30, 2)), rng.uniform(-0.3, 0.3, (25, 2))])
+    cfg = NDTConfig()
+    grid = NDTGrid(pts, cfg)
+    draw = np.random.default_rng(cfg.ransac_seed)
+    cells, means, inliers = [], [], np.zeros(len(pts), dtype=bool)
+    for g in range(4):
+        ij = np.floor((pts - grid.origins[g]) / cfg.cell_size).astype(int)
+        key = ij[:, 1] * grid.nx + ij[:, 0]
+        for k in np.unique(key):
+            members = np.flatnonzero(key == k)
+            fit = ransac_gaussian(pts[members], cfg, draw) if len(members) >= 3 else None
+            if fit is not None:
+                cells.append((g, k % grid.nx, k // grid.nx))
+                means.append(fit[0])
+                inliers[members[fit[2]]] = True
+    assert any(c[0] == 0 for c in cells) and max(np.bincount(key)) > 9  # random ones ran
+    np.testing.assert_array_equal(grid.cells, np.array(cells))
+    np.testing.assert_array_equal(grid.means, np.array(means))
+    np.testing.assert_array_equal(grid.inliers, inliers)
+
+
+def test_grid_config_needs_three_points_and_a_hypothesis():
+    with pytest.raises(ValueError, match="min_points >= 3"):
+        NDTGrid(np.zeros((3, 2)), NDTConfig(min_points=2))
+    with pytest.raises(ValueError, match="ransac_hypotheses >= 1"):
+        NDTGrid(np.zeros((3, 2)), NDTConfig(ransac_hypotheses=0))
+
+
+@pytest.mark.skipif(PURE, reason="compiled twin not selected (HLL_PURE=1)")
 @pytest.mark.parametrize("seed", range(12))
 def test_ransac_cell_twins_agree(seed):
     from hll import _core, _core_py
