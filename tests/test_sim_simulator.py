@@ -376,6 +376,26 @@ def test_unicycle_kinematics_and_collisions():
     assert 1.0 - 0.12 - 0.011 <= x < 1.0 - 0.12
     assert not sim.collides()
     assert sim.collides((0.95, 0.0, 0.0))
+    assert sim.collisions == {"static": 1, "person": 0, "other": 0}
+
+
+def test_blocked_moves_are_counted_by_what_blocked_them():
+    """The person's legs, the cat, a wall: each blocked move counted once, by kind."""
+    w = World(name="cat", materials={"ideal": IDEAL})
+    w.person = ActorSpec(((0.0, 0.0), (0.0, 0.01)), speed=0.001)
+    w.cat = ActorSpec(((0.5, 0.6), (0.5, 0.61)), speed=0.001)
+    w.add_wall((-1.0, -1.0), (-1.0, 1.0), "ideal")
+    sim = Simulator(w, seed=0)
+    legs = sim._person_legs(np.array([sim.time]))[0]
+    target = legs.mean(axis=0)
+    sim.set_robot_pose(target[0] - 0.4, target[1], 0.0)
+    assert not sim.move_robot(0.3, 0.0, 2.0)  # into the person
+    assert sim.collisions == {"static": 0, "person": 1, "other": 0}
+    sim.set_robot_pose(0.5, 0.2, math.pi / 2)
+    assert not sim.move_robot(0.3, 0.0, 2.0)  # into the cat
+    sim.set_robot_pose(-0.7, 0.0, math.pi)
+    assert not sim.move_robot(0.3, 0.0, 2.0)  # into the wall
+    assert sim.collisions == {"static": 1, "person": 1, "other": 1}
 
 
 def test_distractors_are_labelled():

@@ -281,6 +281,7 @@ def run_scenario(
             title=f"{_label(name, env)}, {loop} loop, {method}: {summary.get('cycles', 0)} "
             f"cycles, {summary.get('path_length_m', 0.0):.1f} m ({result.reason})",
         )
+    sim = platform.sim
     statuses: Dict[str, int] = {}
     for c in result.cycles:
         statuses[c.status] = statuses.get(c.status, 0) + 1
@@ -295,6 +296,7 @@ def run_scenario(
         png=os.path.basename(png) if plot else None,
         wall_s=wall,
         statuses=statuses,
+        collisions=dict(sim.collisions),
     )
     return summary
 
@@ -414,11 +416,14 @@ def _robustness(summaries: Sequence[Dict[str, Any]]) -> List[str]:
         "whole time without losing the legs for `lost_cycles` cycles; *kept*: it also ended "
         "still tracking the person (track within 0.3 m of them) — a loop can run to the end "
         "tracking a chair.  *On person*: cycles whose track is within 0.3 m of the person.  "
-        "Medians over the runs; robot-path MAE and RMSE as in Table III.",
+        "Medians over the runs; robot-path MAE and RMSE as in Table III.  *Blocked*: runs in "
+        "which the simulator stopped a move that would have hit a wall or obstacle / the "
+        "person / the cat or a second person.",
         "",
         "| scenario | runs | ran | kept | on person (median) | median cycles "
-        "| median path (m) | median MAE x / y (m) | median RMSE (m) | median track RMSE (m) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| median path (m) | median MAE x / y (m) | median RMSE (m) | median track RMSE (m) "
+        "| blocked: wall / person / other |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     groups = dict.fromkeys((s["env"], s.get("loop", "ours")) for s in summaries)
     for env, loop in groups:
@@ -435,7 +440,12 @@ def _robustness(summaries: Sequence[Dict[str, Any]]) -> List[str]:
             f"{kept}/{len(runs)} | {100 * med('track_ok_fraction'):.0f} % | "
             f"{med('cycles'):.0f} | {_f(med('path_length_m'), 2)} | "
             f"{_f(med('robot_path_mae_x_m'))} / {_f(med('robot_path_mae_y_m'))} | "
-            f"{_f(med('robot_path_rmse_m'))} | {_f(med('track_rmse_m'))} |"
+            f"{_f(med('robot_path_rmse_m'))} | {_f(med('track_rmse_m'))} | "
+            + " / ".join(
+                str(sum(bool((s.get("collisions") or {}).get(k)) for s in runs))
+                for k in ("static", "person", "other")
+            )
+            + " |"
         )
     return lines
 

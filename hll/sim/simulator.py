@@ -158,6 +158,9 @@ class Simulator:
         self._pose = np.array(world.robot_pose, dtype=float)
         self._sweeps = 0
         self.collided = False
+        # moves that were blocked, by what blocked them: a wall or an obstacle
+        # ("static"), the target's legs ("person"), the cat or a second person
+        self.collisions = {"static": 0, "person": 0, "other": 0}
         # rigid displacement of the target person (world frame): legs -> R(a) legs + t
         self._disp = np.zeros(3)
 
@@ -228,15 +231,21 @@ class Simulator:
         (default: now).
         """
         p = self._pose if pose is None else np.asarray(pose, dtype=float)
-        return self._hits_static(p) or self._hits_dynamic(p, self.time if t is None else t)
+        return self._hits_static(p) or (
+            self._hits_dynamic(p, self.time if t is None else t) is not None
+        )
 
     def _hits_static(self, p: np.ndarray) -> bool:
         return self.world.clearance(float(p[0]), float(p[1])) < self.config.robot.radius
 
-    def _hits_dynamic(self, p: np.ndarray, t: float) -> bool:
+    def _hits_dynamic(self, p: np.ndarray, t: float) -> Optional[str]:
+        """What moving thing the robot at ``p`` overlaps at ``t``: "person" (the
+        target's legs), "other" (the cat, a second person) or None."""
         c = self._dynamic_circles(np.array([t - self._held]))[0]
-        gap = np.hypot(c[:, 0] - p[0], c[:, 1] - p[1]) - c[:, 2]
-        return bool(len(c) and np.any(gap < self.config.robot.radius))
+        hit = np.hypot(c[:, 0] - p[0], c[:, 1] - p[1]) - c[:, 2] < self.config.robot.radius
+        if not hit.any():
+            return None
+        return "person" if self.person and hit[:2].any() else "other"
 
     def move_robot(self, v: float, omega: float, dt: float) -> bool:
         """Drive with forward speed ``v`` (m/s) and turn rate ``omega`` (rad/s) for ``dt`` s.
@@ -250,8 +259,9 @@ class Simulator:
         Returns
         -------
         bool
-            True if the whole motion was collision-free (``collided`` is
-            set otherwise).
+            True if the whole motion was collision-free; otherwise
+            ``collided`` is set and ``collisions`` counts the move under
+            what blocked it ("static", "person" or "other").
         """
         if not all(math.isfinite(q) for q in (v, omega, dt)) or dt < 0:
             raise ValueError("move_robot needs finite v, omega and dt >= 0")
@@ -267,14 +277,15 @@ class Simulator:
                 nx, ny = x + v * h * math.cos(th), y + v * h * math.sin(th)
             new = np.array([nx, ny, float(_wrap(th + omega * h))])
             self.time += h
-            blocked = self._hits_static(new) or (
-                self._hits_dynamic(new, self.time) and not self._hits_dynamic(self._pose, self.time)
-            )
-            if ok and not blocked:
+            blocked: Optional[str] = "static" if self._hits_static(new) else None
+            if blocked is None and self._hits_dynamic(self._pose, self.time) is None:
+                blocked = self._hits_dynamic(new, self.time)
+            if ok and blocked is None:
                 self._pose = new
-            elif ok:
+            elif ok and blocked is not None:
                 ok = False
                 self.collided = True
+                self.collisions[blocked] += 1
         return ok
 
     def follow_person(
