@@ -63,6 +63,7 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from hll._median import median, median3
 from hll.config import LegConfig
 from hll.scan import Scan
 
@@ -117,7 +118,7 @@ def range_array(scan: Scan, s_max: float, despike: bool = False) -> np.ndarray:
     r = np.where(np.isnan(scan.ranges), s_max, scan.ranges)
     r = np.minimum(r, s_max)
     if despike and r.size >= 3:
-        mid = np.median(np.stack((r[:-2], r[1:-1], r[2:])), axis=0)
+        mid = median3(r[:-2], r[1:-1], r[2:])
         r = np.concatenate(([r[0]], mid, [r[-1]]))
     return r
 
@@ -152,7 +153,7 @@ class _Geometry:
     def __init__(self, scan: Scan, rg: np.ndarray, config: LegConfig) -> None:
         self.b = scan.bearings
         self.rg = rg
-        self.step = float(np.median(np.diff(self.b))) if len(self.b) > 1 else 0.0
+        self.step = median(np.diff(self.b)) if len(self.b) > 1 else 0.0
         self.smear = config.beam_half_angle if config.beam_aware else 0.0
         self.leg_radius = 0.25 * (config.wid[0] + config.wid[1])
         self._ranges: dict = {}  # (a, z) -> median: the patterns ask for the same segments
@@ -161,7 +162,7 @@ class _Geometry:
         key = (a, z)
         r = self._ranges.get(key)
         if r is None:
-            r = self._ranges[key] = float(np.median(self.rg[a : z + 1]))
+            r = self._ranges[key] = median(self.rg[a : z + 1])
         return r
 
     def width(self, a: int, z: int, cylinder: bool = True) -> float:

@@ -51,6 +51,8 @@ def as_points(points: ArrayLike, name: str = "points") -> np.ndarray:
         return np.empty((0, 2))
     if p.ndim != 2 or p.shape[1] != 2:
         raise ValueError(f"{name}: expected shape (N, 2), got {p.shape}")
+    if np.isfinite(p).all():  # the usual case: nothing to drop (p is already a copy)
+        return np.ascontiguousarray(p)
     if np.any(np.isinf(p)):
         raise ValueError(f"{name}: infinite coordinates")
     return np.ascontiguousarray(p[~np.isnan(p).any(axis=1)])

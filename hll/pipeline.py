@@ -9,6 +9,7 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 import numpy.typing as npt
 
+from hll._median import median
 from hll._rng import resolve_rng
 from hll.clustering import (
     Clusters,
@@ -210,7 +211,7 @@ def leg_centres(scan: Scan, segments, config: Optional[Config] = None) -> np.nda
         idx = np.arange(a, z + 1)
         idx = idx[scan.valid[idx]]
         if idx.size:  # nearest range: the median of the three nearest (one spike is no leg)
-            r_min = float(np.median(np.sort(scan.ranges[idx])[:3]))
+            r_min = median(np.sort(scan.ranges[idx])[:3])
             arcs.append((r_min, int(idx[0]), int(idx[-1])))
     if len(arcs) == 1 and cfg.match.tlt_split is not None:
         pair = _split_tlt(scan, *arcs[0], step, rho, cfg)

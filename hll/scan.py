@@ -33,6 +33,7 @@ from typing import Any, BinaryIO, Dict, Optional, Union
 import numpy as np
 
 from hll._files import open_regular, read_regular
+from hll._median import median
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -377,7 +378,7 @@ class Scan:
 def bearing_step(bearings) -> float:
     """A sweep's bearing step: the median gap between neighbouring bearings (0 for < 2)."""
     b = np.asarray(bearings, dtype=np.float64)
-    return float(np.median(np.abs(np.diff(b)))) if b.size > 1 else 0.0
+    return median(np.abs(np.diff(b))) if b.size > 1 else 0.0
 
 
 def sector_bearings(bearings_deg, centre_deg: float, half_deg: float) -> np.ndarray:
