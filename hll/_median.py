@@ -2,9 +2,7 @@
 
 ``np.median`` spends ~15 µs per call on dispatch and checks; leg extraction
 and the leg centres take medians of 2-30 values a few dozen times per scan
-pair.  These give the same float, bit for bit, for finite input (the
-callers' ranges and bearings; a NaN would sort last here, where
-``np.median`` returns NaN).
+pair.  These give the same float, bit for bit (NaN in, NaN out).
 """
 
 from __future__ import annotations
@@ -13,10 +11,10 @@ import numpy as np
 
 
 def median(x) -> float:
-    """``float(np.median(x))`` of a 1-D array of finite values (NaN when empty)."""
+    """``float(np.median(x))`` of a 1-D array (NaN when empty or holding a NaN)."""
     s = np.sort(np.asarray(x, dtype=np.float64), axis=None)
     n = s.size
-    if n == 0:
+    if n == 0 or s[n - 1] != s[n - 1]:  # a NaN sorts last
         return float("nan")
     m = n // 2
     if n % 2:
@@ -26,5 +24,6 @@ def median(x) -> float:
 
 def median3(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Elementwise median of three equal-shape arrays of finite values
-    (``np.median(np.stack((a, b, c)), axis=0)``: the middle value itself)."""
+    (``np.median(np.stack((a, b, c)), axis=0)``: the middle value itself;
+    ``range_array`` has no NaN left when it asks)."""
     return np.maximum(np.minimum(a, b), np.minimum(np.maximum(a, b), c))

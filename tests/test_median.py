@@ -27,5 +27,6 @@ def test_median3_is_numpys(abc):
     np.testing.assert_array_equal(median3(a, a, c), np.median(np.stack((a, a, c)), axis=0))
 
 
-def test_median_of_nothing_is_nan():
+def test_median_of_nothing_or_of_a_nan_is_nan():
     assert np.isnan(median(np.empty(0)))
+    assert np.isnan(median([0.1, np.nan, 0.3])) and np.isnan(np.median([0.1, np.nan, 0.3]))
