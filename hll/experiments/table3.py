@@ -281,7 +281,6 @@ def run_scenario(
             title=f"{_label(name, env)}, {loop} loop, {method}: {summary.get('cycles', 0)} "
             f"cycles, {summary.get('path_length_m', 0.0):.1f} m ({result.reason})",
         )
-    sim = platform.sim
     statuses: Dict[str, int] = {}
     for c in result.cycles:
         statuses[c.status] = statuses.get(c.status, 0) + 1
@@ -296,7 +295,7 @@ def run_scenario(
         png=os.path.basename(png) if plot else None,
         wall_s=wall,
         statuses=statuses,
-        collisions=dict(sim.collisions),
+        collisions=dict(platform.sim.collisions),
     )
     return summary
 

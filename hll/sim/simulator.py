@@ -269,6 +269,9 @@ class Simulator:
         h = dt / nsub
         ok = True
         for _ in range(nsub):
+            self.time += h
+            if not ok:
+                continue  # blocked: the robot stays put for the rest of dt
             x, y, th = self._pose
             if abs(omega) > 1e-12:
                 nx = x + v / omega * (math.sin(th + omega * h) - math.sin(th))
@@ -276,13 +279,12 @@ class Simulator:
             else:
                 nx, ny = x + v * h * math.cos(th), y + v * h * math.sin(th)
             new = np.array([nx, ny, float(_wrap(th + omega * h))])
-            self.time += h
             blocked: Optional[str] = "static" if self._hits_static(new) else None
             if blocked is None and self._hits_dynamic(self._pose, self.time) is None:
                 blocked = self._hits_dynamic(new, self.time)
-            if ok and blocked is None:
+            if blocked is None:
                 self._pose = new
-            elif ok and blocked is not None:
+            else:
                 ok = False
                 self.collided = True
                 self.collisions[blocked] += 1
