@@ -34,6 +34,10 @@ if TYPE_CHECKING:
 Fix = Tuple[float, np.ndarray, str]
 """A fused fix: (time (s), world position (2,), source: ``"legs"``, ``"cluster"``, ...)."""
 
+Candidate = Tuple[float, np.ndarray, np.ndarray, str]
+"""A possible fix of one scan: (distance to the prediction (m, handicap included),
+position (robot frame), reading indices, source)."""
+
 
 def to_world(pose, xy) -> np.ndarray:
     """Points (..., 2) from the robot frame of ``pose`` = (x, y, heading) to the world."""
@@ -258,29 +262,55 @@ def leg_position(ex: LegExtraction, config: Config) -> np.ndarray:
     the legs, rather than all readings, keeps the near leg of a
     two-legs-apart pattern from outweighing the far one.  Leg centres
     further apart than the largest FWS stride plus a leg are not a
-    person's: then only the nearer leg counts.
+    person's: then only one counts, the moving one if SCE moved only one
+    (see :func:`pattern_position`).
     """
     if ex.target is None:
         raise ValueError("the extraction found no target")
-    return pattern_position(ex.scan, ex.target, config)
+    return pattern_position(ex.scan, ex.target, config, moving_readings(ex))
 
 
-def pattern_position(scan: Scan, pattern: LegPattern, config: Config) -> np.ndarray:
-    """:func:`leg_position` of any leg pattern found in ``scan``."""
-    centres = []
+def pattern_position(
+    scan: Scan,
+    pattern: LegPattern,
+    config: Config,
+    moving: Optional[np.ndarray] = None,
+    near=None,
+) -> np.ndarray:
+    """:func:`leg_position` of any leg pattern found in ``scan``.
+
+    When the two legs' centres are too far apart for a person, one of them
+    is something else (a chair leg offered to EFBLR as a stance leg): the
+    leg whose readings SCE found moving (``moving``, per reading) is kept
+    when only one is; otherwise the one nearer ``near`` (robot frame), or
+    without it the one nearer the sonar.
+    """
+    centres, moved = [], []
     for a, z in pattern.segments:
         idx = np.arange(a, z + 1)
         idx = idx[scan.valid[idx]]
         if idx.size:
             centres.append(_place(scan, idx, config))
+            moved.append(bool(moving is not None and np.any(moving[idx])))
     if not centres:
         return _place(scan, pattern.indices, config)
     apart = config.legs.stp_f[1] + config.legs.wid[0]
     if len(centres) == 2 and np.linalg.norm(centres[1] - centres[0]) > apart:
         # no person's legs are this far apart: the pattern took something
-        # else for the far leg; the near one is the person's
-        return min(centres, key=lambda c: float(np.hypot(*c)))
+        # else for one leg
+        if moved[0] != moved[1]:
+            return centres[0] if moved[0] else centres[1]
+        ref = np.zeros(2) if near is None else np.asarray(near, dtype=np.float64)
+        return min(centres, key=lambda c: float(np.linalg.norm(c - ref)))
     return np.mean(centres, axis=0)
+
+
+def moving_readings(ex: LegExtraction) -> np.ndarray:
+    """Per reading of ``ex.scan``: whether it belongs to a cluster SCE kept as moving."""
+    lab = ex.clusters.labels
+    if ex.clusters.n_clusters == 0:
+        return np.zeros(lab.shape, dtype=bool)
+    return (lab >= 0) & np.asarray(ex.moving, dtype=bool)[np.maximum(lab, 0)]
 
 
 def _stance(ex: LegExtraction, k: int) -> bool:
@@ -365,7 +395,7 @@ def standing_fix(
     only = Scan(scan.bearings, np.where(keep, scan.ranges, np.nan), scan.timestamp)
     best = None
     for pat in find_leg_patterns(only, config.legs):
-        pos = pattern_position(scan, pat, config)
+        pos = pattern_position(scan, pat, config, near=near)
         d = float(np.linalg.norm(pos - np.asarray(near, dtype=np.float64)))
         if d <= gate and (best is None or d < best[0]):
             best = (d, pos, pat.indices)
@@ -426,7 +456,11 @@ def fix_sigma(scan: Scan, idx: np.ndarray, config: Config) -> float:
 
 
 def track_scans(
-    tracker: PersonTracker, pose, exs: Sequence[LegExtraction], config: Config
+    tracker: PersonTracker,
+    pose,
+    exs: Sequence[LegExtraction],
+    config: Config,
+    choose: Optional[Callable[[LegExtraction, Sequence[Candidate]], Optional[Candidate]]] = None,
 ) -> List[Fix]:
     """Fuse each scan's fix of the person into ``tracker``, in time order.
 
@@ -440,7 +474,9 @@ def track_scans(
     does not know (``"standing"``, :func:`standing_fix`; handicapped the
     same) lies nearest to where the track predicts the person at that scan,
     within :meth:`PersonTracker.gate` — recognition finds the person,
-    proximity keeps them.  The second scan is gated by the track already
+    proximity keeps them (:func:`fix_candidates`, :func:`nearest`; an
+    experiment may ``choose`` otherwise: ``(extraction, candidates) ->
+    candidate or None``).  The second scan is gated by the track already
     updated with the first.  Then the scans' static clusters away from the
     track are added to ``tracker.static_map`` (:func:`learn_static`).
 
@@ -451,7 +487,7 @@ def track_scans(
     """
     out = []
     for ex in exs:
-        fix = _scan_fix(tracker, pose, ex, config)
+        fix = _scan_fix(tracker, pose, ex, config, choose or nearest)
         if fix is not None:
             pos, idx, source = fix
             t, p = ex.scan.time_of(idx), to_world(pose, pos)
@@ -498,24 +534,27 @@ def learn_static(
     tracker.static_map.add(pts)
 
 
-def _scan_fix(
+def fix_candidates(
     tracker: PersonTracker, pose, ex: LegExtraction, config: Config
-) -> Optional[Tuple[np.ndarray, np.ndarray, str]]:
-    """``(position (robot frame), indices, source)`` of one scan's fix, or None."""
-    if tracker.position is None:  # no track: EFBLR's choice of target
-        if ex.target is None:
-            return None
-        return leg_position(ex, config), ex.target.indices, "legs"
+) -> List[Candidate]:
+    """Every possible fix of the tracked person in one scan, within the track's gate.
+
+    Each leg pattern (``"legs"``), the clusters near the track (``"cluster"``,
+    :func:`cluster_fix`) and, for a track that has walked, static clusters
+    at places the static memory does not know (``"standing"``,
+    :func:`standing_fix`), with their distance to where the track predicts
+    the person at the scan's time; clusters and standing fixes carry
+    ``follow.cluster_margin`` on top.  Needs a track.
+    """
     f = config.follow
     t_scan = ex.scan.time_of(np.flatnonzero(ex.scan.valid))
     near = to_robot(pose, tracker.at(t_scan))
     gate = tracker.gate(t_scan)
     near_gate = min(gate, f.gate[1])  # beyond it (searching), leg patterns only
-    # candidates: every leg pattern, and the clusters near the track; the
-    # nearest to the prediction wins, a cluster only by a clear margin
-    cand = []
+    cand: List[Candidate] = []
+    moved = moving_readings(ex)
     for pat in ex.patterns:
-        pos = pattern_position(ex.scan, pat, config)
+        pos = pattern_position(ex.scan, pat, config, moved, near)
         cand.append((float(np.linalg.norm(pos - near)), pos, pat.indices, "legs"))
     got = cluster_fix(ex, near, near_gate, config)
     if got is not None:
@@ -536,10 +575,28 @@ def _scan_fix(
             pos, idx = got
             d = float(np.linalg.norm(pos - near)) + f.cluster_margin
             cand.append((d, pos, idx, "standing"))
-    cand = [c for c in cand if c[0] <= gate]
-    if not cand:
-        return None
-    return min(cand, key=lambda c: c[0])[1:]
+    return [c for c in cand if c[0] <= gate]
+
+
+def nearest(ex: LegExtraction, candidates: Sequence[Candidate]) -> Optional[Candidate]:
+    """The loop's choice among :func:`fix_candidates`: the nearest to the prediction."""
+    return min(candidates, key=lambda c: c[0]) if candidates else None
+
+
+def _scan_fix(
+    tracker: PersonTracker,
+    pose,
+    ex: LegExtraction,
+    config: Config,
+    choose: Callable[[LegExtraction, Sequence[Candidate]], Optional[Candidate]] = nearest,
+) -> Optional[Tuple[np.ndarray, np.ndarray, str]]:
+    """``(position (robot frame), indices, source)`` of one scan's fix, or None."""
+    if tracker.position is None:  # no track: EFBLR's choice of target
+        if ex.target is None:
+            return None
+        return leg_position(ex, config), ex.target.indices, "legs"
+    got = choose(ex, fix_candidates(tracker, pose, ex, config))
+    return None if got is None else got[1:]
 
 
 def z_velocity(

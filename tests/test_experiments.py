@@ -266,3 +266,30 @@ def test_follow_oracle_feeds_the_loop_the_truth(capsys):
     out = capsys.readouterr().out
     assert "| the loop's own | 1 |" in out and "| truth + 5 cm noise | 1 |" in out
     assert follow_oracle.main(["--noise", "-1"]) == 2
+
+
+def test_truth_choice_takes_the_candidate_nearest_the_truth_or_none():
+    """The association ceiling's referee: of the loop's own candidates, the one on the person."""
+    from types import SimpleNamespace
+
+    from hll.experiments.follow_oracle import truth_choice
+
+    legs = np.zeros((4, 2, 2))
+    legs[:, 0], legs[:, 1] = [0.5, -0.1], [0.5, 0.1]  # the pair's centre at (0.5, 0)
+    ex = SimpleNamespace(scan=SimpleNamespace(truth={"legs_robot_per_reading": legs.tolist()}))
+    decoy = (0.01, np.array([0.5, 0.4]), np.array([0, 1]), "legs")  # nearest the prediction
+    person = (0.20, np.array([0.52, 0.03]), np.array([2, 3]), "cluster")
+    choose = truth_choice(0.35)
+    assert choose(ex, [decoy, person]) is person
+    assert choose(ex, [decoy]) is None  # 0.4 m off the person: no fix at all
+    assert truth_choice(0.5)(ex, [decoy]) is decoy
+    assert choose(ex, []) is None
+
+
+def test_table3_association_truth_runs_the_loop_on_its_own_candidates(tmp_path):
+    s = table3.run_scenario(
+        ENV, str(tmp_path), cycles=2, seed=0, config=CFG, plot=False, association="truth"
+    )
+    assert s["association"] == "truth" and 1 <= s["cycles"] <= 2
+    with pytest.raises(ValueError, match="association"):
+        table3.run_scenario(ENV, str(tmp_path), cycles=1, config=CFG, association="psychic")

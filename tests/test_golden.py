@@ -23,5 +23,20 @@ def test_fixed_seed_outputs_are_unchanged(tmp_path):
     if not folder.is_dir():
         pytest.skip(f"no golden files for {folder.name} (tools/golden.py write makes them)")
     got = golden.produce(tmp_path)
-    for name, text in got.items():
-        assert (folder / name).read_text() == text, f"{name} differs from {folder / name}"
+    assert golden.compare(got, folder) == []
+
+
+def test_compare_tolerates_last_bits_only(tmp_path):
+    (tmp_path / "r.json").write_text('{"a": 0.1, "n": 3, "s": "ok"}')
+    (tmp_path / "t.csv").write_text("k,x\n1,0.25\n")
+    same = {"r.json": '{"a": 0.10000000000000002, "n": 3, "s": "ok"}', "t.csv": "k,x\n1,0.25\n"}
+    assert golden.compare(same, tmp_path) == []
+    for name, text in [
+        ("r.json", '{"a": 0.1001, "n": 3, "s": "ok"}'),  # a real change
+        ("r.json", '{"a": 0.1, "n": 4, "s": "ok"}'),  # integers exactly
+        ("r.json", '{"a": 0.1, "n": 3, "s": "no"}'),
+        ("r.json", '{"a": 0.1, "n": 3}'),
+        ("t.csv", "k,x\n2,0.25\n"),
+        ("t.csv", "k,x\n1,0.25\n1,0.25\n"),
+    ]:
+        assert golden.compare({name: text}, tmp_path) == [name], text

@@ -17,6 +17,7 @@ from hll.tracking import (
     fix_sigma,
     pattern_position,
     to_robot,
+    to_world,
     track_scans,
 )
 
@@ -53,6 +54,40 @@ def test_fixes_are_dated_by_their_readings_and_near_the_person(walking_pairs):
     # most scans of a person at 0.3-0.7 m give a fix, most fixes are them
     # (without a track, a look-alike pattern can win: the room has chairs)
     assert n_fix >= 8 and n_near >= 0.75 * n_fix
+
+
+def test_the_fix_is_the_chosen_candidate_in_the_gate(walking_pairs):
+    """``track_scans`` fuses what ``choose`` picks of :func:`fix_candidates`; by default the
+    candidate nearest the prediction, and nothing when the chooser declines."""
+    import copy
+
+    from hll.tracking import fix_candidates, nearest
+
+    seen = 0
+    for pose, ref, cur, sim in walking_pairs:
+        er, ec = extract_legs(ref, cur)
+        t = ref.time_of(np.flatnonzero(ref.valid))
+        tr = PersonTracker(DEFAULT.follow)
+        tr.update(t - 1.0, _truth_at(sim, t))  # a track on the person
+        cands = fix_candidates(tr, pose, er, DEFAULT)
+        assert all(c[0] <= tr.gate(t) for c in cands)
+        if not cands:
+            continue
+        seen += 1
+        assert nearest(er, cands) is min(cands, key=lambda c: c[0])
+        offered: list = []
+
+        def decline(ex, candidates, offered=offered):
+            offered.append(len(candidates))
+            return None
+
+        assert track_scans(copy.deepcopy(tr), pose, (er,), DEFAULT, choose=decline) == []
+        assert offered == [len(cands)]
+        fixes = track_scans(copy.deepcopy(tr), pose, (er,), DEFAULT)
+        best = nearest(er, cands)
+        np.testing.assert_allclose(fixes[0][1], to_world(pose, best[1]), atol=1e-12)
+        assert fixes[0][2] == best[3]
+    assert seen >= 4
 
 
 def test_cluster_fix_finds_the_person_near_the_track_only(walking_pairs):
@@ -162,6 +197,23 @@ def test_pattern_position_averages_the_legs_and_drops_a_stray_far_leg():
     scan = Scan(np.radians(deg), ranges)
     stray = LegPattern("FWS", (), [segs[0], (at[-84], at[-78])], np.flatnonzero(scan.valid))
     np.testing.assert_allclose(pattern_position(scan, stray, DEFAULT), legs[0], atol=1e-9)
+    # the stray is nearer the sonar (a chair leg offered as a stance leg):
+    # SCE moved only the person's leg, and that one is kept
+    ranges[at[-84] : at[-78] + 1] = 0.30
+    scan = Scan(np.radians(deg), ranges)
+    stray_at = centre(0.30, -81.0)
+    np.testing.assert_allclose(pattern_position(scan, stray, DEFAULT), stray_at, atol=1e-9)
+    moving = np.zeros(deg.size, dtype=bool)
+    moving[at[-6] : at[0] + 1] = True
+    np.testing.assert_allclose(pattern_position(scan, stray, DEFAULT, moving), legs[0], atol=1e-9)
+    # neither (or both) moving: the one nearer the track's prediction
+    both = np.zeros(deg.size, dtype=bool)
+    np.testing.assert_allclose(
+        pattern_position(scan, stray, DEFAULT, both, near=legs[0] + 0.05), legs[0], atol=1e-9
+    )
+    np.testing.assert_allclose(
+        pattern_position(scan, stray, DEFAULT, ~both, near=stray_at), stray_at, atol=1e-9
+    )
 
 
 class _Recorder:

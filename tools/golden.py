@@ -1,9 +1,12 @@
-"""Fixed-seed outputs that a refactor must reproduce bit for bit.
+"""Fixed-seed outputs that a refactor must reproduce.
 
 ``python tools/golden.py check`` runs a small fixed-seed Table II campaign and
 a fixed-seed ``python -m hll.run --json`` summary and compares them, every
 field but wall-clock times, with the files stored under
-``tests/data/golden/<machine>-<backend>/``.  ``python tools/golden.py write``
+``tests/data/golden/<machine>-<backend>/``: text and integers exactly, real
+numbers to :data:`REL_TOL`.  A new NumPy or CPU changes the last bits of
+sums (seen 2026-12-23: 1 ulp in the run's errors, 5e-14 relative in Table
+II's dx); a change of behaviour moves them by far more.  ``python tools/golden.py write``
 stores them anew: do that only for a change that is *meant* to alter results,
 and say so in the commit.  ``tests/test_golden.py`` runs the check.
 
@@ -16,6 +19,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
 import platform
 import subprocess
@@ -25,6 +29,8 @@ from pathlib import Path
 from typing import Dict, List
 
 ROOT = Path(__file__).resolve().parent.parent
+REL_TOL = 1e-9
+"""Relative tolerance of real numbers in :func:`compare` (absolute below 1e-12)."""
 RUN_ARGS = ["--sim", "--cycles", "4", "--seed", "3"]
 TABLE2_ARGS = (
     "--methods newton dnlgsa cednlgsa gwo --reps 1 --pairs 1 --envs corridor --experiments 1 3"
@@ -79,9 +85,47 @@ def produce(workdir: Path) -> Dict[str, str]:
     }
 
 
+def _same_value(a: str, b: str) -> bool:
+    """Whether two fields are equal: exactly, or as real numbers to :data:`REL_TOL`."""
+    if a == b:
+        return True
+    try:
+        x, y = float(a), float(b)
+    except ValueError:
+        return False
+    if "." not in a + b and "e" not in (a + b).lower():
+        return False  # integers: exactly
+    return math.isclose(x, y, rel_tol=REL_TOL, abs_tol=1e-12)
+
+
+def _fields(name: str, text: str) -> List[str]:
+    """The file's fields in order, each as text: CSV cells, or the JSON's scalars."""
+    if name.endswith(".json"):
+        out: List[str] = []
+
+        def walk(v: object, key: str) -> None:
+            if isinstance(v, dict):
+                for k in sorted(v):
+                    walk(v[k], f"{key}/{k}")
+            elif isinstance(v, list):
+                for i, x in enumerate(v):
+                    walk(x, f"{key}[{i}]")
+            else:
+                out.extend([key, json.dumps(v)])
+
+        walk(json.loads(text), "")
+        return out
+    return [cell for row in csv.reader(io.StringIO(text)) for cell in [*row, "\n"]]
+
+
 def compare(got: Dict[str, str], folder: Path) -> List[str]:
-    """Names of the files in ``got`` that differ from ``folder``'s."""
-    return [name for name, text in got.items() if (folder / name).read_text() != text]
+    """Names of the files in ``got`` that differ from ``folder``'s (see :data:`REL_TOL`)."""
+    bad = []
+    for name, text in got.items():
+        a, b = _fields(name, text), _fields(name, (folder / name).read_text())
+        if len(a) != len(b) or not all(_same_value(x, y) for x, y in zip(a, b)):
+            bad.append(name)
+    return bad
 
 
 def main(argv: List[str]) -> int:

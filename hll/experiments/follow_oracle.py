@@ -9,6 +9,8 @@ deviation per axis.  Everything downstream (Kalman tracker, follower,
 drive, the sonar's blind spots) is the loop's own.  Comparing noise levels
 with the loop's real fixes (3-10 cm off, and sometimes on the wrong object)
 separates what the follower can do from what the fixes let it do.
+:func:`truth_choice` keeps the loop's own fixes and replaces only the
+choice among them (``hll experiment table3 --association truth``).
 
 Run ``python -m hll.experiments.follow_oracle --help``.
 """
@@ -56,6 +58,30 @@ def oracle_fixes(sim: Any, noise_m: float, rng: np.random.Generator, max_range: 
         return out
 
     return fixes
+
+
+def truth_choice(max_error: float = 0.35):
+    """A ``choose`` for :func:`hll.tracking.track_scans`: the candidate nearest the truth.
+
+    Among the loop's own candidate fixes of a scan
+    (:func:`hll.tracking.fix_candidates`), the one whose position lies
+    nearest the simulator's true leg-pair centre at its readings, and none
+    when no candidate is within ``max_error`` (m) of it: a perfect referee
+    between the person and every decoy, with the loop's own detections and
+    placements.  What any data association (per-leg tracks, multiple
+    hypotheses, track scores) could at best make of these fixes.
+    """
+
+    def choose(ex, candidates):
+        per = ex.scan.truth.get("legs_robot_per_reading") if ex.scan.truth else None
+        if per is None or not candidates:
+            return None
+        legs = np.asarray(per)
+        err = [float(np.linalg.norm(c[1] - legs[c[2]].mean(axis=(0, 1)))) for c in candidates]
+        k = int(np.argmin(err))
+        return candidates[k] if err[k] <= max_error else None
+
+    return choose
 
 
 def run_one(

@@ -35,6 +35,7 @@ Run ``hll experiment table3 --help``.
 
 from __future__ import annotations
 
+import functools
 import glob
 import json
 import math
@@ -70,6 +71,9 @@ WORLDS_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file
 
 LOOPS: Dict[str, Callable[[Config], Config]] = {"ours": lambda c: c, "paper": paper_loop}
 """The loops a scenario can run with: ``ours`` (the config as given) and the paper's."""
+
+ASSOCIATIONS = ("nearest", "truth")
+"""How a scan's fix is chosen among its candidates (:func:`run_scenario`)."""
 
 DEFAULT_DURATION_S = 300.0
 """Seconds to follow in a scenario that is not a paper map and whose person loops."""
@@ -210,6 +214,7 @@ def run_scenario(
     config: Optional[Config] = None,
     plot: bool = True,
     loop: str = "ours",
+    association: str = "nearest",
 ) -> Dict[str, Any]:
     """Follow the person in ``env`` with the full loop; write the map; return the summary.
 
@@ -235,6 +240,11 @@ def run_scenario(
         Write the map (else ``png`` is None).
     loop : str
         The loop's name for the summary and the map's file name (see :data:`LOOPS`).
+    association : str
+        ``"nearest"``: the loop's own choice among a scan's candidate fixes;
+        ``"truth"``: the one nearest the simulator's truth, none beyond 0.35 m
+        (:func:`hll.experiments.follow_oracle.truth_choice`), an experiment:
+        the ceiling of any data association on the loop's own fixes.
 
     Returns
     -------
@@ -259,6 +269,16 @@ def run_scenario(
     if duration is None:
         duration = scenario_duration(scenario.source, cfg)
     s = _seed(seed, env)
+    if association not in ASSOCIATIONS:
+        raise ValueError(
+            f"unknown association {association!r}; available: {', '.join(ASSOCIATIONS)}"
+        )
+    fix_source = None
+    if association == "truth":
+        from hll.experiments.follow_oracle import truth_choice
+        from hll.tracking import track_scans
+
+        fix_source = functools.partial(track_scans, choose=truth_choice())
     t0 = time.perf_counter()
     platform = SimPlatform(Simulator(scenario.source, seed=s, config=cfg))
     result = run_loop(
@@ -269,6 +289,7 @@ def run_scenario(
         seed=s,
         config=cfg,
         log=lambda line: None,
+        fix_source=fix_source,
     )
     wall = time.perf_counter() - t0
     summary = summarize(result)
@@ -296,6 +317,7 @@ def run_scenario(
         wall_s=wall,
         statuses=statuses,
         collisions=dict(platform.sim.collisions),
+        association=association,
     )
     return summary
 
@@ -463,6 +485,7 @@ def run_table3(
     reps: int = 1,
     show_progress: bool = True,
     loops: Sequence[str] = ("ours",),
+    association: str = "nearest",
 ) -> List[Dict[str, Any]]:
     """Run the scenarios (in parallel with ``jobs`` > 1) and write the outputs.
 
@@ -480,6 +503,8 @@ def run_table3(
     envs : sequence of str, optional
         Scenarios (:func:`resolve_scenarios`; default ``config.experiment.envs``, the four
         maps).
+    association : str
+        How each scan's fix is chosen (:data:`ASSOCIATIONS`, :func:`run_scenario`).
 
     Returns
     -------
@@ -489,7 +514,7 @@ def run_table3(
     Raises
     ------
     ValueError
-        For an unknown scenario or loop, a bad world file, or ``reps`` < 1.
+        For an unknown scenario, loop or association, a bad world file, or ``reps`` < 1.
     """
     cfg = config or DEFAULT
     scenarios = resolve_scenarios(list(envs or cfg.experiment.envs))
@@ -500,7 +525,11 @@ def run_table3(
         raise ValueError(f"unknown loop(s) {bad!r}; available: {', '.join(LOOPS)}")
     os.makedirs(out, exist_ok=True)
     configs = {k: LOOPS[k](cfg) for k in dict.fromkeys(loops)}
-    kw = dict(method=method, cycles=cycles, duration=duration)
+    if association not in ASSOCIATIONS:
+        raise ValueError(
+            f"unknown association {association!r}; available: {', '.join(ASSOCIATIONS)}"
+        )
+    kw = dict(method=method, cycles=cycles, duration=duration, association=association)
     runs = [(sc.source, r, k) for r in range(reps) for sc in scenarios for k in configs]
 
     def one(run):
@@ -638,6 +667,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         f"(FollowConfig.track_sector, default {DEFAULT.follow.track_sector:g}; "
         "0: the whole sweep every time, as the paper; our loop only)",
     )
+    ap.add_argument(
+        "--association",
+        choices=ASSOCIATIONS,
+        default="nearest",
+        help="how a scan's fix is chosen among its candidates: the loop's own (nearest "
+        "the prediction, the default) or, as an experiment, the one nearest the "
+        "simulator's truth and none beyond 0.35 m (the ceiling of any data association)",
+    )
     a = ap.parse_args(inv.argv)
     if a.cycles < 1 or a.reps < 1:
         return inv.fail("--cycles and --reps must be >= 1")
@@ -672,6 +709,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             reps=a.reps,
             show_progress=not a.no_progress,
             loops=a.loops,
+            association=a.association,
         )
     except ValueError as exc:
         return inv.fail(exc)
