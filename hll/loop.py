@@ -3,7 +3,8 @@
 One cycle (:func:`run_loop`): two sweeps (the next match's chaos numbers
 made meanwhile, :func:`prefilled`), extraction and matching
 (:func:`estimate_cycle`), the fixes fused into the track
-(:func:`hll.tracking.track_scans`), the command
+(:class:`hll.hypotheses.Hypotheses`, or :func:`hll.tracking.track_scans`
+with ``follow.hypotheses`` 1), the command
 (:func:`hll.follow.follow_track`), checked against what the pair saw
 (:func:`hll.avoid.safe_command`), a record (:class:`CycleRecord`,
 written by :class:`hll.recording.Recorder`) and the move.
@@ -32,6 +33,7 @@ from hll._rng import UNSET, resolve_rng
 from hll.avoid import obstacle_points, safe_command
 from hll.config import DEFAULT, Config
 from hll.follow import follow_track, scan_sector, search_aim
+from hll.hypotheses import Hypotheses
 from hll.pipeline import LegExtraction, extract_legs, match_legs
 from hll.platform import Platform, describe
 from hll.recording import Recorder
@@ -323,9 +325,10 @@ def run_loop(
         a live display (:class:`hll.run.StatusLine`).
     fix_source : callable, optional
         ``(tracker, pose, (ref_extraction, cur_extraction), config) -> fixes``
-        that fuses the cycle's fixes into the tracker (default
-        :func:`track_scans`); experiments swap in an oracle
-        (:mod:`hll.experiments.follow_oracle`).
+        that fuses the cycle's fixes into the tracker (default: a
+        :class:`hll.hypotheses.Hypotheses` of this run with
+        ``follow.hypotheses`` > 1, else :func:`track_scans`); experiments
+        swap in an oracle (:mod:`hll.experiments.follow_oracle`).
     velocity_source : str
         ``"positions"`` (default): the tracker sees only the dated leg
         positions (:func:`track_scans`), two per cycle, and its velocity comes
@@ -350,7 +353,8 @@ def run_loop(
         raise ValueError(f"velocity_source must be 'positions' or 'z', got {velocity_source!r}")
     seed = resolve_rng(rng, seed, default=0)
     cfg = config or DEFAULT
-    fix_source = fix_source or track_scans
+    if fix_source is None:
+        fix_source = Hypotheses() if cfg.follow.hypotheses > 1 else track_scans
     tracker = PersonTracker(cfg.follow)
     rng = random_source(method, seed, cfg)
     result = RunResult()

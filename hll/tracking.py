@@ -156,6 +156,18 @@ class PersonTracker:
         qm[np.ix_([1, 3], [1, 3])] = g
         return f @ x, f @ self.P @ f.T + qm
 
+    def log_likelihood(self, t: float, position, sigma: Optional[float] = None) -> float:
+        """Log density of a world position fix (2,) at ``t`` under the track's prediction.
+
+        The innovation's Gaussian: the predicted position's covariance plus
+        the fix's (``sigma``, default ``config.sigma_position``).
+        """
+        sp = self.config.sigma_position if sigma is None else float(sigma)
+        cov = self._propagated(t)[1][:2, :2] + np.eye(2) * sp**2
+        d = np.asarray(position, dtype=np.float64) - self.at(t)
+        _, logdet = np.linalg.slogdet(cov)
+        return float(-0.5 * d @ np.linalg.solve(cov, d) - 0.5 * logdet - np.log(2 * np.pi))
+
     def predict(self, t: float) -> None:
         """Propagate the state to time ``t`` (s)."""
         if self.x is None or self.t is None:

@@ -138,6 +138,8 @@ FOLLOW_BEYOND_PAPER: Dict[str, Any] = {
     # a lone stance cluster as a cluster fix, as before the rule (the paper has no
     # cluster fixes; this keeps its loop's Table III figures as they were measured)
     "stance_alone": True,
+    # one association, the nearest candidate (no hypotheses kept)
+    "hypotheses": 1,
 }
 """The :class:`FollowConfig` settings that go beyond the paper's loop, each with the paper's value.
 
@@ -159,6 +161,8 @@ FOLLOW_KEPT_IN_PAPER_LOOP: FrozenSet[str] = frozenset(
         # cluster fixes when EFBLR finds no pattern: built from the pair's own SCE output
         # (C_mov, and a static cluster next to a moving one), no memory of the static world
         "cluster_margin", "stance_clusters",
+        # the hypotheses' scoring: inert with hypotheses 1
+        "switch_margin", "p_detect", "clutter", "hypothesis_merge",
         # the static memory's settings: inert with standing_fixes off
         "standing_pattern", "standing_close", "walk_m",
         "static_cell", "static_cycles", "static_tolerance", "static_exclude",

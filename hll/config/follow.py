@@ -154,6 +154,28 @@ class FollowConfig:
     cluster_margin : float
         Handicap (m) of a cluster fix against a leg pattern when the loop
         picks the fix nearest to the track (:func:`hll.loop.track_scans`).
+    hypotheses : int
+        Association hypotheses kept, the followed track included
+        (:class:`hll.hypotheses.Hypotheses`, ours; issue #13 item 4): the
+        track the robot follows takes each scan's nearest candidate fix, as
+        with 1, but alternatives ("that fix was not the person", another
+        candidate) are kept with a track score, and one that took a fix and
+        scores ``switch_margin`` better takes over.  1: the nearest candidate only,
+        no hypotheses (the paper's loop).  Over 400 runs (every scenario,
+        seeds 0–39) 3 kept the person in 287 against 270, 25 runs won and 8
+        lost; docs/tuning.md#data-association-what-a-better-choice-could-gain.
+    switch_margin : float
+        Track-score lead (log-likelihood ratio) an alternative needs to take
+        over from the track the robot follows.
+    p_detect : (float, float)
+        Probability that the person gives a fix in a scan where the track
+        puts them within ``far_range`` and the swept bearings, and elsewhere.
+    clutter : (float, float, float)
+        Density (per m²) of look-alikes of the person among ``"legs"``,
+        ``"cluster"`` and ``"standing"`` fixes: a fix of a kind that often
+        comes from something else adds less to a track's score.
+    hypothesis_merge : float
+        Two hypotheses whose tracks lie within this (m) are one.
     gate : (float, float)
         Smallest and largest radius (m) of the tracker's gate: legs further
         than this from where the track predicts them are someone else's.
@@ -186,6 +208,11 @@ class FollowConfig:
     move_s: float = 3.0
     gate: Tuple[float, float] = (0.3, 1.0)
     cluster_margin: float = 0.1
+    hypotheses: int = 3
+    switch_margin: float = 1.5
+    p_detect: Tuple[float, float] = (0.9, 0.2)
+    clutter: Tuple[float, float, float] = (0.5, 2.0, 2.0)
+    hypothesis_merge: float = 0.15
     stance_clusters: bool = True
     stance_alone: bool = False
     min_gap: float = 0.3
@@ -204,3 +231,10 @@ class FollowConfig:
         t = self.track_sector
         if t is not None and not (isinstance(t, (int, float)) and 0 < t <= 90):
             raise ValueError(f"track_sector must be None or in (0, 90] degrees, got {t!r}")
+        h = self.hypotheses
+        if isinstance(h, bool) or not isinstance(h, int) or h < 1:
+            raise ValueError(f"hypotheses must be an integer >= 1, got {h!r}")
+        if len(self.p_detect) != 2 or not all(0 < p < 1 for p in self.p_detect):
+            raise ValueError(f"p_detect must be two probabilities in (0, 1), got {self.p_detect!r}")
+        if len(self.clutter) != 3 or not all(c > 0 for c in self.clutter):
+            raise ValueError(f"clutter must be three densities > 0, got {self.clutter!r}")

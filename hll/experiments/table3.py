@@ -72,7 +72,7 @@ WORLDS_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file
 LOOPS: Dict[str, Callable[[Config], Config]] = {"ours": lambda c: c, "paper": paper_loop}
 """The loops a scenario can run with: ``ours`` (the config as given) and the paper's."""
 
-ASSOCIATIONS = ("nearest", "truth")
+ASSOCIATIONS = ("config", "nearest", "truth")
 """How a scan's fix is chosen among its candidates (:func:`run_scenario`)."""
 
 DEFAULT_DURATION_S = 300.0
@@ -214,7 +214,7 @@ def run_scenario(
     config: Optional[Config] = None,
     plot: bool = True,
     loop: str = "ours",
-    association: str = "nearest",
+    association: str = "config",
 ) -> Dict[str, Any]:
     """Follow the person in ``env`` with the full loop; write the map; return the summary.
 
@@ -241,8 +241,11 @@ def run_scenario(
     loop : str
         The loop's name for the summary and the map's file name (see :data:`LOOPS`).
     association : str
-        ``"nearest"``: the loop's own choice among a scan's candidate fixes;
-        ``"truth"``: the one nearest the simulator's truth, none beyond 0.35 m
+        ``"config"``: the loop's own, as ``config.follow.hypotheses`` says
+        (:class:`hll.hypotheses.Hypotheses`; the paper's loop: the nearest);
+        ``"nearest"``: the candidate fix nearest the prediction, no hypotheses
+        (:func:`hll.tracking.track_scans`); ``"truth"``: that, but the
+        candidate nearest the simulator's truth, none beyond 0.35 m
         (:func:`hll.experiments.follow_oracle.truth_choice`), an experiment:
         the ceiling of any data association on the loop's own fixes.
 
@@ -274,9 +277,12 @@ def run_scenario(
             f"unknown association {association!r}; available: {', '.join(ASSOCIATIONS)}"
         )
     fix_source = None
+    if association != "config":
+        from hll.tracking import track_scans
+
+        fix_source = track_scans
     if association == "truth":
         from hll.experiments.follow_oracle import truth_choice
-        from hll.tracking import track_scans
 
         fix_source = functools.partial(track_scans, choose=truth_choice())
     t0 = time.perf_counter()
@@ -485,7 +491,7 @@ def run_table3(
     reps: int = 1,
     show_progress: bool = True,
     loops: Sequence[str] = ("ours",),
-    association: str = "nearest",
+    association: str = "config",
 ) -> List[Dict[str, Any]]:
     """Run the scenarios (in parallel with ``jobs`` > 1) and write the outputs.
 
@@ -670,10 +676,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument(
         "--association",
         choices=ASSOCIATIONS,
-        default="nearest",
-        help="how a scan's fix is chosen among its candidates: the loop's own (nearest "
-        "the prediction, the default) or, as an experiment, the one nearest the "
-        "simulator's truth and none beyond 0.35 m (the ceiling of any data association)",
+        default="config",
+        help="how a scan's fix is chosen among its candidates: the loop's own (default: "
+        "the followed track takes the nearest, with FollowConfig.hypotheses alternatives "
+        "kept; the paper's loop: the nearest), the nearest with no hypotheses, or, as an "
+        "experiment, the one nearest the simulator's truth and none beyond 0.35 m (the "
+        "ceiling of any data association)",
     )
     a = ap.parse_args(inv.argv)
     if a.cycles < 1 or a.reps < 1:
