@@ -111,15 +111,21 @@ BEFORE_ISSUE_18 = {
 
 
 @pytest.mark.parametrize("method", ["newton", "cednlgsa"])
-def test_paper_reproduces_the_former_default_bit_for_bit(method, capsys):
+def test_paper_reproduces_the_former_default(method, capsys):
+    """The same z, score and convergence evaluation; real numbers to 1e-9 relative,
+    since a new NumPy moves their last bits (2026-12-24: 1e-15 in the pure dx), and
+    ``nfev`` within 2: Newton's stopping test after convergence compares steps near
+    ``xtol`` and a last bit moved it from 16 to 17 evaluations (pure backend)."""
     from hll import backend
 
     assert main(["match", "--example", "--paper", "--method", method, "--seed", "7",
                  "--json"]) == 0  # fmt: skip
     out = json.loads(capsys.readouterr().out)
-    got = (out["dx_m"], out["dy_m"], out["phi_rad"], out["fun"], out["nfev"],
-           out["converged_fev"])  # fmt: skip
-    assert got == BEFORE_ISSUE_18[(backend(), method)]
+    *reals, nfev, converged_fev = BEFORE_ISSUE_18[(backend(), method)]
+    got = [out["dx_m"], out["dy_m"], out["phi_rad"], out["fun"]]
+    assert got == pytest.approx(reals, rel=1e-9, abs=1e-12)
+    assert out["converged_fev"] == converged_fev
+    assert abs(out["nfev"] - nfev) <= 2
     assert out["status"] == "ok" and out["converged"] and out["registration"] == "sndt"
 
 
