@@ -85,7 +85,8 @@ class Hypotheses:
                 first.update(t, p, sigma=fix_sigma(ex.scan, ex.target.indices, config))
                 first.source = "legs"
                 self.branches = [_Branch(0.0, first, [(t, p, "legs")], True)]
-        if not self.branches:
+        if not self.branches:  # still no track
+            learn_static(tracker, pose, exs, config)
             return []
         t_end = exs[-1].scan.timestamp
         for b in self.branches[1:]:

@@ -64,6 +64,10 @@ class PersonTracker:
     the filter's, from the fixes.  It also holds the track's history (how
     far it has walked, when it was last seen, its last fix's source) and the
     static-world memory :attr:`static_map`.
+
+    Its arrays are replaced, never written in place, so a shallow copy is
+    an independent track sharing the static memory (:mod:`hll.hypotheses`
+    branches tracks so).
     """
 
     def __init__(self, config: FollowConfig = FollowConfig()) -> None:

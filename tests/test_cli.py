@@ -125,7 +125,7 @@ def test_paper_reproduces_the_former_default(method, capsys):
     got = [out["dx_m"], out["dy_m"], out["phi_rad"], out["fun"]]
     assert got == pytest.approx(reals, rel=1e-9, abs=1e-12)
     assert out["converged_fev"] == converged_fev
-    assert abs(out["nfev"] - nfev) <= 2
+    assert abs(out["nfev"] - nfev) <= (0 if backend() == "cython" else 2)
     assert out["status"] == "ok" and out["converged"] and out["registration"] == "sndt"
 
 

@@ -34,6 +34,7 @@ def test_compare_tolerates_last_bits_only(tmp_path):
     for name, text in [
         ("r.json", '{"a": 0.1001, "n": 3, "s": "ok"}'),  # a real change
         ("r.json", '{"a": 0.1, "n": 4, "s": "ok"}'),  # integers exactly
+        ("r.json", '{"a": 0.1, "n": 3.0, "s": "ok"}'),  # an integer became a real
         ("r.json", '{"a": 0.1, "n": 3, "s": "no"}'),
         ("r.json", '{"a": 0.1, "n": 3}'),
         ("t.csv", "k,x\n2,0.25\n"),

@@ -106,6 +106,10 @@ def test_log_likelihood_is_the_innovations_gaussian():
         dict(p_detect=(0.9,)),
         dict(clutter=(0.5, 0.0, 2.0)),
         dict(clutter=(0.5, 2.0)),
+        dict(p_detect=0.9),
+        dict(switch_margin=-1.0),
+        dict(switch_margin=float("nan")),
+        dict(hypothesis_merge=-0.1),
     ],
 )
 def test_bad_hypothesis_settings_are_refused(bad):
@@ -126,9 +130,40 @@ def _records(config, fix_source=None):
     return [(c.track, c.fix_sources, c.command) for c in res.cycles]
 
 
-def test_the_loop_keeps_hypotheses_by_default_and_not_in_the_papers_loop():
+def test_settings_of_other_numeric_types_are_taken():
+    FollowConfig(hypotheses=np.int64(3), p_detect=[0.9, 0.2], switch_margin=0)
+
+
+def test_the_loop_keeps_hypotheses_by_default_and_not_in_the_papers_loop(monkeypatch):
+    import hll.loop
+
+    made = []
+
+    class Spy(Hypotheses):
+        def __init__(self) -> None:
+            super().__init__()
+            made.append(self)
+
+    monkeypatch.setattr(hll.loop, "Hypotheses", Spy)
     assert DEFAULT.follow.hypotheses > 1
     assert paper_loop(DEFAULT).follow.hypotheses == 1
-    assert _records(DEFAULT) == _records(DEFAULT, Hypotheses())
+    got = _records(DEFAULT)
+    assert len(made) == 1 and made[0].branches  # the run's own, and it was used
+    assert got == _records(DEFAULT, Hypotheses())
     one = _config(hypotheses=1)
     assert _records(one) == _records(one, track_scans)
+    assert len(made) == 1  # not with hypotheses 1
+
+
+def test_the_static_memory_learns_before_the_first_fix(walk):
+    """Cycles without a target still teach the static memory, as track_scans does."""
+    import dataclasses
+
+    a, b = PersonTracker(DEFAULT.follow), PersonTracker(DEFAULT.follow)
+    hyp = Hypotheses()
+    for pose, exs, _ in walk[:3]:
+        blind = [dataclasses.replace(ex, target=None) for ex in exs]
+        assert _cycle(track_scans, a, pose, blind, DEFAULT) == []
+        assert _cycle(hyp, b, pose, blind, DEFAULT) == []
+    assert a.static_map.cycles == b.static_map.cycles == 3
+    assert a.static_map.known_points().shape == b.static_map.known_points().shape

@@ -30,7 +30,7 @@ from typing import Dict, List
 
 ROOT = Path(__file__).resolve().parent.parent
 REL_TOL = 1e-9
-"""Relative tolerance of real numbers in :func:`compare` (absolute below 1e-12)."""
+"""Relative tolerance of real numbers in :func:`compare` (absolute below 1e-15)."""
 RUN_ARGS = ["--sim", "--cycles", "4", "--seed", "3"]
 TABLE2_ARGS = (
     "--methods newton dnlgsa cednlgsa gwo --reps 1 --pairs 1 --envs corridor --experiments 1 3"
@@ -93,9 +93,9 @@ def _same_value(a: str, b: str) -> bool:
         x, y = float(a), float(b)
     except ValueError:
         return False
-    if "." not in a + b and "e" not in (a + b).lower():
-        return False  # integers: exactly
-    return math.isclose(x, y, rel_tol=REL_TOL, abs_tol=1e-12)
+    if not all(any(c in v.lower() for c in ".e") for v in (a, b)):
+        return False  # an integer on either side: exactly
+    return math.isclose(x, y, rel_tol=REL_TOL, abs_tol=1e-15)
 
 
 def _fields(name: str, text: str) -> List[str]:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import dataclass
 from typing import Optional, Tuple
 
@@ -232,9 +234,24 @@ class FollowConfig:
         if t is not None and not (isinstance(t, (int, float)) and 0 < t <= 90):
             raise ValueError(f"track_sector must be None or in (0, 90] degrees, got {t!r}")
         h = self.hypotheses
-        if isinstance(h, bool) or not isinstance(h, int) or h < 1:
+        if isinstance(h, bool) or not isinstance(h, numbers.Integral) or h < 1:
             raise ValueError(f"hypotheses must be an integer >= 1, got {h!r}")
-        if len(self.p_detect) != 2 or not all(0 < p < 1 for p in self.p_detect):
+        if not _reals(self.p_detect, 2) or not all(0 < p < 1 for p in self.p_detect):
             raise ValueError(f"p_detect must be two probabilities in (0, 1), got {self.p_detect!r}")
-        if len(self.clutter) != 3 or not all(c > 0 for c in self.clutter):
+        if not _reals(self.clutter, 3) or not all(c > 0 for c in self.clutter):
             raise ValueError(f"clutter must be three densities > 0, got {self.clutter!r}")
+        for name in ("switch_margin", "hypothesis_merge"):
+            v = getattr(self, name)
+            if not _reals((v,), 1) or not 0 <= v < math.inf:
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+
+
+def _reals(values, n: int) -> bool:
+    """Whether ``values`` is a sequence of ``n`` real numbers (not bools)."""
+    try:
+        items = list(values)
+    except TypeError:
+        return False
+    return len(items) == n and all(
+        isinstance(v, numbers.Real) and not isinstance(v, bool) and v == v for v in items
+    )
