@@ -33,11 +33,11 @@ from hll.tracking import (
     PersonTracker,
     fix_candidates,
     fix_sigma,
+    fuse,
     learn_static,
-    leg_position,
     nearest,
+    scan_fix,
     to_robot,
-    to_world,
 )
 
 __all__ = ["Hypotheses", "SOURCES"]
@@ -78,13 +78,12 @@ class Hypotheses:
         for ex in exs:
             if self.branches:
                 self.branches = self._branch(pose, ex, config)
-            elif ex.target is not None:  # no track: EFBLR's target starts one
-                first = copy.copy(tracker)
-                t = ex.scan.time_of(ex.target.indices)
-                p = to_world(pose, leg_position(ex, config))
-                first.update(t, p, sigma=fix_sigma(ex.scan, ex.target.indices, config))
-                first.source = "legs"
-                self.branches = [_Branch(0.0, first, [(t, p, "legs")], True)]
+            else:  # no track: EFBLR's target starts one
+                fix = scan_fix(tracker, pose, ex, config)
+                if fix is not None:
+                    first = copy.copy(tracker)
+                    fixed = fuse(first, pose, ex, fix, config)
+                    self.branches = [_Branch(0.0, first, [fixed], True)]
         if not self.branches:  # still no track
             learn_static(tracker, pose, exs, config)
             return []
@@ -117,15 +116,12 @@ class Hypotheses:
             cands = fix_candidates(b.track, pose, ex, config)
             choice = nearest(ex, cands)
             for cand in cands:
-                _, pos, idx, source = cand
-                t, p = scan.time_of(idx), to_world(pose, pos)
-                sigma = fix_sigma(scan, idx, config)
-                score = b.score + math.log(pd / clutter[source])
-                score += b.track.log_likelihood(t, p, sigma)
+                _, _, idx, source = cand
                 child = copy.copy(b.track)
-                child.update(t, p, sigma=sigma)
-                child.source = source
-                children.append(_Branch(score, child, b.fixes + [(t, p, source)], True))
+                t, p, _ = fixed = fuse(child, pose, ex, cand[1:], config)
+                score = b.score + math.log(pd / clutter[source])
+                score += b.track.log_likelihood(t, p, fix_sigma(scan, idx, config))
+                children.append(_Branch(score, child, b.fixes + [fixed], True))
                 if n == 0 and cand is choice:
                     default = children[-1]
         assert default is not None

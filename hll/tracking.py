@@ -503,15 +503,29 @@ def track_scans(
     """
     out = []
     for ex in exs:
-        fix = _scan_fix(tracker, pose, ex, config, choose or nearest)
+        fix = scan_fix(tracker, pose, ex, config, choose or nearest)
         if fix is not None:
-            pos, idx, source = fix
-            t, p = ex.scan.time_of(idx), to_world(pose, pos)
-            out.append((t, p, source))
-            tracker.update(t, p, sigma=fix_sigma(ex.scan, idx, config))
-            tracker.source = source
+            out.append(fuse(tracker, pose, ex, fix, config))
     learn_static(tracker, pose, exs, config)
     return out
+
+
+def fuse(
+    tracker: PersonTracker,
+    pose,
+    ex: LegExtraction,
+    fix: Tuple[np.ndarray, np.ndarray, str],
+    config: Config,
+) -> Fix:
+    """Fuse one scan's ``(position (robot frame), indices, source)`` into ``tracker``.
+
+    Dated by its readings, in the world frame, trusted to :func:`fix_sigma`.
+    """
+    pos, idx, source = fix
+    t, p = ex.scan.time_of(idx), to_world(pose, pos)
+    tracker.update(t, p, sigma=fix_sigma(ex.scan, idx, config))
+    tracker.source = source
+    return t, p, source
 
 
 def learn_static(
@@ -599,7 +613,7 @@ def nearest(ex: LegExtraction, candidates: Sequence[Candidate]) -> Optional[Cand
     return min(candidates, key=lambda c: c[0]) if candidates else None
 
 
-def _scan_fix(
+def scan_fix(
     tracker: PersonTracker,
     pose,
     ex: LegExtraction,

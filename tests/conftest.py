@@ -1,4 +1,4 @@
-"""Shared fixtures: the kernel twins, leg clouds."""
+"""Shared fixtures: the kernel twins, leg clouds, a walking person's scan pairs."""
 
 from __future__ import annotations
 
@@ -57,3 +57,17 @@ def no_stray_threads():
             return
         time.sleep(0.02)
     pytest.fail(f"threads left running: {[t.name for t in extra]}")
+
+
+@pytest.fixture(scope="module")
+def walking_pairs():
+    """Simulated pairs of a walking person (room), with the truth of each sweep."""
+    from hll.sim import Simulator
+
+    sim = Simulator("room", seed=3)
+    out = []
+    for _ in range(8):
+        ref, cur = sim.pair()
+        out.append((sim.robot_pose, ref, cur, sim))
+        sim.follow_person(max_duration=3.0, distance=0.25)
+    return out

@@ -23,15 +23,12 @@ def _config(**follow):
 
 
 @pytest.fixture(scope="module")
-def walk():
-    """Eight pairs of a person walking in the room, the robot following (truth kept)."""
-    sim = Simulator("room", seed=3)
-    out = []
-    for _ in range(8):
-        ref, cur = sim.pair()
-        out.append((sim.robot_pose, extract_legs(ref, cur), sim.legs_world(cur.timestamp)))
-        sim.follow_person(max_duration=3.0, distance=0.25)
-    return out
+def walk(walking_pairs):
+    """The walking pairs (conftest) extracted, with the legs at each second sweep's end."""
+    return [
+        (pose, extract_legs(ref, cur), sim.legs_world(cur.timestamp))
+        for pose, ref, cur, sim in walking_pairs
+    ]
 
 
 def _cycle(source, tracker, pose, exs, config):

@@ -22,18 +22,6 @@ from hll.tracking import (
 )
 
 
-@pytest.fixture(scope="module")
-def walking_pairs():
-    """Simulated pairs of a walking person (room), with the truth of each sweep."""
-    sim = Simulator("room", seed=3)
-    out = []
-    for _ in range(8):
-        ref, cur = sim.pair()
-        out.append((sim.robot_pose, ref, cur, sim))
-        sim.follow_person(max_duration=3.0, distance=0.25)
-    return out
-
-
 def _truth_at(sim, t):
     return sim.legs_world(t).mean(axis=0)
 

@@ -203,6 +203,23 @@ def _seed(base: int, env: str) -> int:
     return int(np.random.SeedSequence([int(base), k, 3]).generate_state(1)[0])
 
 
+def _fix_source(association: str) -> Optional[Callable[..., Any]]:
+    """The ``fix_source`` of :func:`hll.loop.run_loop` for an association (:data:`ASSOCIATIONS`)."""
+    if association not in ASSOCIATIONS:
+        raise ValueError(
+            f"unknown association {association!r}; available: {', '.join(ASSOCIATIONS)}"
+        )
+    if association == "config":
+        return None  # the loop's own, by config.follow.hypotheses
+    from hll.tracking import track_scans
+
+    if association == "truth":
+        from hll.experiments.follow_oracle import truth_choice
+
+        return functools.partial(track_scans, choose=truth_choice())
+    return track_scans
+
+
 def run_scenario(
     env: str,
     out: str,
@@ -272,19 +289,7 @@ def run_scenario(
     if duration is None:
         duration = scenario_duration(scenario.source, cfg)
     s = _seed(seed, env)
-    if association not in ASSOCIATIONS:
-        raise ValueError(
-            f"unknown association {association!r}; available: {', '.join(ASSOCIATIONS)}"
-        )
-    fix_source = None
-    if association != "config":
-        from hll.tracking import track_scans
-
-        fix_source = track_scans
-    if association == "truth":
-        from hll.experiments.follow_oracle import truth_choice
-
-        fix_source = functools.partial(track_scans, choose=truth_choice())
+    fix_source = _fix_source(association)
     t0 = time.perf_counter()
     platform = SimPlatform(Simulator(scenario.source, seed=s, config=cfg))
     result = run_loop(
@@ -531,10 +536,7 @@ def run_table3(
         raise ValueError(f"unknown loop(s) {bad!r}; available: {', '.join(LOOPS)}")
     os.makedirs(out, exist_ok=True)
     configs = {k: LOOPS[k](cfg) for k in dict.fromkeys(loops)}
-    if association not in ASSOCIATIONS:
-        raise ValueError(
-            f"unknown association {association!r}; available: {', '.join(ASSOCIATIONS)}"
-        )
+    _fix_source(association)  # refused here, before any run
     kw = dict(method=method, cycles=cycles, duration=duration, association=association)
     runs = [(sc.source, r, k) for r in range(reps) for sc in scenarios for k in configs]
 
