@@ -307,8 +307,10 @@ class FakePigpiod:
                 return self.levels & 0xFFFFFFFF
             if cmd == TICK:
                 if self.next_tick_reply is not None:
-                    self.set_tick(self.next_tick_reply)
+                    reply = self.next_tick_reply & 0xFFFFFFFF
+                    self.set_tick(reply)
                     self.next_tick_reply = None
+                    return reply
                 return self.tick()
             if cmd == HWVER:
                 return HWREV
@@ -355,9 +357,13 @@ class FakePigpiod:
 
     def _trigger(self, gpio: int, pulse_us: int, level: int) -> None:
         if self.next_trigger_tick is not None:
-            self.set_tick(self.next_trigger_tick)
+            # the trigger's tick is exactly the one asked for: reading the clock after
+            # set_tick let a descheduled thread move it by milliseconds (seen in CI)
+            t = self.next_trigger_tick & 0xFFFFFFFF
+            self.set_tick(t)
             self.next_trigger_tick = None
-        t = self.tick()
+        else:
+            t = self.tick()
         self._set_level(gpio, level, t)
         self._schedule(
             pulse_us * 1e-6, lambda: self._set_level(gpio, 1 - level, (t + pulse_us) & 0xFFFFFFFF)
