@@ -321,7 +321,7 @@ def test_scan_times_and_the_platform_clock_are_monotonic(factory):
     m0 = time.monotonic()
     scan = scanner.scan()
     m1 = time.monotonic()
-    assert m0 <= scan.times.min() <= scan.timestamp <= scan.times.max() <= m1
+    assert m0 <= scan.times.min() == scan.timestamp <= scan.times.max() <= m1
     with HardwarePlatform(scanner, Drive(pin_factory=factory)) as p:
         assert m1 <= p.now() <= time.monotonic()
     with HardwarePlatform(_Scanner(), Drive(pin_factory=factory)) as p:  # no clock of its own

@@ -70,7 +70,7 @@ def test_sweep_through_daemon_matches_simulator(no_stray_threads):
             assert isinstance(sc, Scanner)
             s1 = sc.scan()
             s2 = sc.scan()
-            assert sc.last_order == tuple(ANGLES[::-1])
+            assert sc.last_order == tuple(ANGLES)  # one-way by default: up, fly back, up
         log = [pw for _, g, pw in d.servo_log if g == 18]
     expected = cone_ranges(np.radians(ANGLES), LEGS)
     for s in (s1, s2):
@@ -78,10 +78,12 @@ def test_sweep_through_daemon_matches_simulator(no_stray_threads):
         np.testing.assert_allclose(s.bearings, np.radians(ANGLES))  # sorted either way
         np.testing.assert_allclose(s.ranges, expected, atol=5e-4, equal_nan=True)
     assert np.isfinite(s1.ranges).sum() >= 3  # the legs are seen
-    # pulses in visiting order: up, then back down, then released
+    # pulses in visiting order: up, up again, then released
     pulses = [round(pulse_of_bearing(a)) for a in ANGLES]
-    assert log == pulses + pulses[::-1] + [0]
+    assert log == pulses + pulses + [0]
     assert s2.timestamp > s1.timestamp
+    for s in (s1, s2):  # stamped at the first reading, as the simulator's sweeps
+        assert s.timestamp == s.times.min()
 
 
 def test_daemon_vanishes_mid_sweep(no_stray_threads):
@@ -127,8 +129,8 @@ def test_mock_sweep_order_alternation_and_release(factory):
     servo = GpiozeroServo(pin_factory=factory, sleep=sleeps.append)
     sonar = RecordingSonar(servo)
     pin = factory.pin(18)
-    with SweepScanner(servo, sonar, angles_deg=[30, -30, 0, 60]) as sc:  # any order in
-        a = sc.scan()
+    with SweepScanner(servo, sonar, angles_deg=[30, -30, 0, 60], alternate=True) as sc:
+        a = sc.scan()  # the bearings in any order in; sorted out
         b = sc.scan()
         c = sc.scan()
         assert pin.frequency == 50
@@ -146,6 +148,21 @@ def test_mock_sweep_order_alternation_and_release(factory):
     assert sleeps[0] == pytest.approx(180 / 60 * 0.1 + 0.02)
     assert sleeps[1] == pytest.approx(30 / 60 * 0.1 + 0.02)
     assert sleeps[4] == pytest.approx(0.02)  # 60 → 60 at the turn: no slew
+
+
+def test_mock_sweeps_one_way_by_default(factory):
+    sleeps = []
+    servo = GpiozeroServo(pin_factory=factory, sleep=sleeps.append)
+    sonar = RecordingSonar(servo)
+    with SweepScanner(servo, sonar, angles_deg=[30, -30, 0, 60]) as sc:
+        scans = [sc.scan(), sc.scan()]
+    up = [-30.0, 0.0, 30.0, 60.0]
+    assert sonar.seen == up + up
+    # the fly-back: the second sweep's first move is the whole 90° span back
+    assert sleeps[4] == pytest.approx(90 / 60 * 0.1 + 0.02)
+    for s in scans:
+        assert s.timestamp == s.times[0]  # the first reading's time
+        np.testing.assert_allclose(s.bearings, np.radians(up))
 
 
 def test_mock_servo_released_when_sweep_fails(factory):

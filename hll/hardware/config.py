@@ -280,13 +280,18 @@ class SweepConfig:
     alternate : bool
         Sweep back and forth (each sweep starts where the last ended), so
         the servo never slews 180° between sweeps.  The returned scans are
-        sorted by bearing either way.
+        sorted by bearing either way.  Off by default: every sweep runs
+        ``start_deg`` → ``stop_deg`` and the servo flies back between them
+        (0.3 s for 180° on an SG90), as the simulator's default sweep
+        (``ServoSimConfig.alternate``), on which the loop was measured:
+        with back-and-forth sweeps the simulated loop kept the person in
+        97 of 200 Table III runs against 144 (docs/tuning.md#sweep-direction).
     """
 
     start_deg: float = -90.0
     stop_deg: float = 90.0
     step_deg: float = 3.0
-    alternate: bool = True
+    alternate: bool = False
 
     def __post_init__(self) -> None:
         _check_range("start_deg", self.start_deg, -180.0, 180.0, unit="°")

@@ -67,7 +67,8 @@ class SweepScanner(Closeable):
         -90..90° in 2° steps.  Taken in increasing order on the first
         sweep.
     alternate : bool
-        Reverse the order on every other sweep (back and forth).
+        Reverse the order on every other sweep (back and forth; default
+        off, as :class:`hll.hardware.config.SweepConfig`).
     owns_devices : bool
         ``close`` closes servo and sonar too (default True).
     clock : callable
@@ -77,10 +78,12 @@ class SweepScanner(Closeable):
 
     Notes
     -----
-    A scan's ``timestamp`` is the middle of its sweep (between the first
-    and the last reading), the best single time for readings taken over
-    seconds; :attr:`last_times` keeps each reading's own time, in
-    acquisition order with :attr:`last_order`.
+    A scan's ``timestamp`` is the time of its first reading (the sweep's
+    start), as the simulator stamps its sweeps: the loop's timing (the
+    pair's period, where it expects the legs, when a miss is dated) was
+    measured so.  Each reading's own time is in the scan's ``times``;
+    :attr:`last_times` keeps them in acquisition order with
+    :attr:`last_order`.
     """
 
     def __init__(
@@ -89,7 +92,7 @@ class SweepScanner(Closeable):
         sonar: Sonar,
         *,
         angles_deg: Optional[Sequence[float]] = None,
-        alternate: bool = True,
+        alternate: bool = False,
         owns_devices: bool = True,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
@@ -181,7 +184,7 @@ class SweepScanner(Closeable):
         return Scan(
             np.radians(np.asarray(order)[idx]),
             np.asarray(ranges)[idx],
-            timestamp=0.5 * (times[0] + times[-1]),
+            timestamp=times[0],
             times=np.asarray(times)[idx],
         )
 
