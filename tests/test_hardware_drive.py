@@ -275,11 +275,12 @@ def test_platform_pose_integrates_the_time_the_motors_ran(factory):
             p.drive(0.2, 0.0, MOVE)
         assert 0 < p.pose()[0] - x0 == pytest.approx(0.2 * drive.last_run.seconds)
         assert drive.last_run.seconds < TIMEOUT and states(factory) == [0, 0, 0, 0]
-        # beyond the drive's limits: the pose uses what the wheels were told (0.3 m/s)
+        # beyond the drive's limits: the pose uses what the wheels were told (max_linear_m_s)
         p._sleep = time.sleep
         x0 = p.pose()[0]
         p.drive(1.0, 0.0, 0.1)
-        assert p.pose()[0] - x0 == pytest.approx(0.3 * drive.last_run.seconds)
+        top = DriveConfig().max_linear_m_s
+        assert p.pose()[0] - x0 == pytest.approx(top * drive.last_run.seconds)
 
 
 def test_close_leaves_the_motor_pins_driven_low(factory):

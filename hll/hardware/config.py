@@ -343,9 +343,13 @@ class DriveConfig:
         loaded) on a 65 mm wheel is about 0.6 m/s; 0.5 m/s is safe to start
         from.  Measure by driving a metre at a fixed duty.  In (0, 5] m/s.
     max_linear_m_s : float
-        Forward speed limit (m/s): 0.3, a slow walk, since the sonar sees
-        only 80 cm ahead.  In (0, 2] m/s: a brisk walk; faster than that a
-        robot outruns its own sensor between two sweeps.
+        Forward speed limit (m/s): 0.35, a slow walk, since the sonar sees
+        only 80 cm ahead; the follower's own limit
+        (``FollowConfig.max_v``), so that the robot drives the moves the
+        simulated loop was measured with (a 0.3 m/s cap kept the person in
+        141 of 200 Table III runs against 144, docs/tuning.md).  In (0, 2]
+        m/s: a brisk walk; faster than that a robot outruns its own sensor
+        between two sweeps.
     max_angular_rad_s : float
         Turn-rate limit (rad/s).  In (0, 10] rad/s (about 1.6 turns a second).
     timeout_s : float
@@ -364,7 +368,7 @@ class DriveConfig:
     wheel_base_m: float = 0.15
     footprint_radius_m: float = 0.12
     max_wheel_speed_m_s: float = 0.5
-    max_linear_m_s: float = 0.3
+    max_linear_m_s: float = 0.35
     max_angular_rad_s: float = 1.5
     timeout_s: float = 1.0
 
