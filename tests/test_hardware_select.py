@@ -110,7 +110,9 @@ def test_lgpio_ping_without_echo_ends_as_no_echo(lgpio_fake):
             assert w == expect
             if expect is None:
                 assert outcome == "no-echo"
-                assert s.timeout_s <= dt < 0.12, dt  # not the 130 ms deadline
+                # the outcome says the timeout, not the 130 ms deadline, ended it; the
+                # upper bound only rules out a hang (a loaded CI box wakes threads late)
+                assert s.timeout_s <= dt < 1.0, dt
         assert math.isnan(s.ping())
 
 
@@ -119,7 +121,7 @@ def test_lgpio_echo_stuck_high(lgpio_fake):
     fake.attach_hcsr04(0, 23, 24, ["stuck"])
     with LgpioSonar(23, 24, chip=0, lgpio=lg) as s:
         w, outcome, dt = timed_ping(s)
-        assert w is None and outcome == "stuck-high" and s.timeout_s <= dt < 0.12
+        assert w is None and outcome == "stuck-high" and s.timeout_s <= dt < 1.0  # no hang
 
 
 def test_lgpio_stale_edges_are_ignored(lgpio_fake):

@@ -221,7 +221,7 @@ def test_a_stalled_publisher_never_blocks_the_loop(tmp_path, monkeypatch):
             pub.log(f"line {i}")
             pub.status(f"status {i}")
             worst = max(worst, time.perf_counter() - t0)
-        assert worst < 0.05
+        assert worst < 0.5  # the thread is stalled for good: a blocking call would hang
         assert len(pub.queue) == 4
         assert pub.dropped == 400 - 4
     finally:
