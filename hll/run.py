@@ -129,16 +129,29 @@ def _open_hardware(config_path: Optional[str]) -> Tuple[HardwarePlatform, Any]:
 
 
 def robot_follow(base: Config, robot: Any) -> Config:
-    """``base`` with what the robot's config fixes of the follow loop: its footprint.
+    """``base`` with what the robot's config fixes of the follow loop: footprint and speeds.
 
     ``robot`` is a :class:`hll.hardware.RobotConfig` or None (its defaults):
     ``[drive] footprint_radius_m`` becomes ``FollowConfig.robot_radius``,
-    the radius the obstacle avoidance keeps clear.
+    the radius the obstacle avoidance keeps clear, and the follower's speed
+    limits (``max_v``, ``max_omega``) go no higher than the drive's
+    (``max_linear_m_s``, ``max_angular_rad_s``): the drive would clip a
+    faster command, and the avoidance would check a move the robot does not
+    make.
     """
     from hll.hardware.config import DriveConfig
 
     drive = DriveConfig() if robot is None else robot.drive
-    return replace(base, follow=replace(base.follow, robot_radius=drive.footprint_radius_m))
+    f = base.follow
+    return replace(
+        base,
+        follow=replace(
+            f,
+            robot_radius=drive.footprint_radius_m,
+            max_v=min(f.max_v, drive.max_linear_m_s),
+            max_omega=min(f.max_omega, drive.max_angular_rad_s),
+        ),
+    )
 
 
 def _same(a: Any, b: Any) -> bool:

@@ -1,5 +1,7 @@
 """The avoidance (hll.avoid): moves checked against what the sonar saw."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -147,3 +149,25 @@ def test_the_robot_config_sets_the_footprint(tmp_path):
     f.write_text("[drive]\nfootprint_radius_m = 0\n")
     with pytest.raises(ValueError, match="footprint_radius_m"):
         load_robot_config(str(f))
+
+
+def test_the_robot_drive_caps_the_followers_speeds(tmp_path):
+    """The follower commands no more than the drive drives (it would clip the rest)."""
+    from hll.hardware import load_robot_config
+    from hll.hardware.config import DriveConfig
+    from hll.run import robot_follow
+
+    f = tmp_path / "robot.toml"
+    f.write_text("[drive]\nmax_linear_m_s = 0.2\nmax_angular_rad_s = 0.5\n")
+    cfg = robot_follow(DEFAULT, load_robot_config(str(f)))
+    assert cfg.follow.max_v == 0.2 and cfg.follow.max_omega == 0.5
+    f.write_text("[drive]\nmax_linear_m_s = 1.0\nmax_angular_rad_s = 5.0\n")
+    cfg = robot_follow(DEFAULT, load_robot_config(str(f)))  # a faster drive: the follower's own
+    assert (cfg.follow.max_v, cfg.follow.max_omega) == (
+        DEFAULT.follow.max_v,
+        DEFAULT.follow.max_omega,
+    )
+    # the defaults agree: the robot as shipped drives the simulated loop's commands
+    assert DriveConfig().max_linear_m_s >= DEFAULT.follow.max_v
+    assert DriveConfig().max_angular_rad_s >= DEFAULT.follow.max_omega
+    assert robot_follow(DEFAULT, None).follow == replace(DEFAULT.follow, robot_radius=0.12)
