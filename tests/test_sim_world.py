@@ -95,6 +95,11 @@ def write(tmp_path, data, name="bad.json"):
         ({"hll_world": 1, "person": {"waypoints": [[0, 0]]}}, "person.waypoints: expected a list"),
         ({"hll_world": 1, "person": {"waypoints": [[0, 0], [1, 0]], "speed": 0}},
          "person.speed: must be > 0"),
+        # a subnormal speed made the timetable infinite (hypothesis found it; a warning, no error)
+        ({"hll_world": 1, "person": {"waypoints": [[0, 0], [1, 0]], "speed": 5e-324}},
+         "person: speed must be in [0.001, 10.0] m/s"),
+        ({"hll_world": 1, "cat": {"waypoints": [[0, 0], [1, 0]], "speed": 40}},
+         "cat: speed must be in [0.001, 10.0] m/s"),
         ({"hll_world": 1, "cat": {"waypoints": [[0, 0], [1, 0]], "loop": "yes"}},
          "cat.loop: expected true or false"),
         ({"hll_world": 1, "robot": {"pose": [0, 0]}}, "robot.pose: expected a list of 3"),

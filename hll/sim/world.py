@@ -60,6 +60,10 @@ class WorldFileError(ValueError):
     """A world file that cannot be read; the message names the file and the key."""
 
 
+SPEED_RANGE = (0.001, 10.0)
+"""An actor's walking speed (m/s): a crawl to a sprint."""
+
+
 @dataclass(frozen=True)
 class ActorSpec:
     """A moving thing's path: a person (two legs) or a cat (one circle).
@@ -69,8 +73,9 @@ class ActorSpec:
     waypoints : tuple of (x, y)
         Path in the world frame (m); at least two points.
     speed : float, optional
-        Walking speed (m/s); ``None``: the gait default (person) or 0.2
-        m/s (cat).
+        Walking speed (m/s), in [0.001, 10] (slower, a path's timetable
+        overflows: 5e-324 m/s made its times infinite); ``None``: the gait
+        default (person) or 0.2 m/s (cat).
     loop : bool
         Walk back to the first waypoint and go round again (else stop at
         the last one).
@@ -103,8 +108,10 @@ class ActorSpec:
             v = getattr(self, name)
             if v is not None and not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
-        if self.speed is not None and self.speed <= 0:
-            raise ValueError(f"speed must be > 0, got {self.speed!r}")
+        if self.speed is not None and not SPEED_RANGE[0] <= self.speed <= SPEED_RANGE[1]:
+            raise ValueError(
+                f"speed must be in [{SPEED_RANGE[0]}, {SPEED_RANGE[1]}] m/s, got {self.speed!r}"
+            )
         if self.radius is not None and self.radius <= 0:
             raise ValueError(f"radius must be > 0, got {self.radius!r}")
 
