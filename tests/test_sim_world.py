@@ -100,6 +100,8 @@ def write(tmp_path, data, name="bad.json"):
          "person: speed must be in [0.001, 10.0] m/s"),
         ({"hll_world": 1, "cat": {"waypoints": [[0, 0], [1, 0]], "speed": 40}},
          "cat: speed must be in [0.001, 10.0] m/s"),
+        ({"hll_world": 1, "person": {"waypoints": [[0, 0], [1, 0]], "pause_s": 1e308}},
+         "person: pause_s must be at most a day"),
         ({"hll_world": 1, "cat": {"waypoints": [[0, 0], [1, 0]], "loop": "yes"}},
          "cat.loop: expected true or false"),
         ({"hll_world": 1, "robot": {"pose": [0, 0]}}, "robot.pose: expected a list of 3"),

@@ -80,7 +80,8 @@ class ActorSpec:
         Walk back to the first waypoint and go round again (else stop at
         the last one).
     pause_s : float, optional
-        Standing time at each waypoint (s); ``None``: the gait default.
+        Standing time at each waypoint (s), at most a day (86 400 s);
+        ``None``: the gait default.
     radius : float, optional
         Leg radius (person) or body radius (cat), m.
     phase : float
@@ -108,6 +109,8 @@ class ActorSpec:
             v = getattr(self, name)
             if v is not None and not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        if self.pause_s is not None and self.pause_s > 86400.0:
+            raise ValueError(f"pause_s must be at most a day (86400 s), got {self.pause_s!r}")
         if self.speed is not None and not SPEED_RANGE[0] <= self.speed <= SPEED_RANGE[1]:
             raise ValueError(
                 f"speed must be in [{SPEED_RANGE[0]}, {SPEED_RANGE[1]}] m/s, got {self.speed!r}"
