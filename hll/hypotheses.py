@@ -102,8 +102,7 @@ class Hypotheses:
         """Every branch of every hypothesis at scan ``ex``; the followed one first."""
         f = config.follow
         scan = ex.scan
-        valid = np.flatnonzero(scan.valid)
-        t_scan = scan.time_of(valid) if valid.size else scan.timestamp
+        t_scan = scan.time_of(np.flatnonzero(scan.valid))  # the timestamp if none valid
         clutter = dict(zip(SOURCES, f.clutter))
         children: List[_Branch] = []
         default = None

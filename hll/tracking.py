@@ -283,7 +283,7 @@ def leg_position(ex: LegExtraction, config: Config) -> np.ndarray:
     """
     if ex.target is None:
         raise ValueError("the extraction found no target")
-    return pattern_position(ex.scan, ex.target, config, moving_readings(ex))
+    return pattern_position(ex.scan, ex.target, config, ex.refined.valid)
 
 
 def pattern_position(
@@ -297,7 +297,8 @@ def pattern_position(
 
     When the two legs' centres are too far apart for a person, one of them
     is something else (a chair leg offered to EFBLR as a stance leg): the
-    leg whose readings SCE found moving (``moving``, per reading) is kept
+    leg whose readings SCE found moving (``moving``, per reading: the
+    extraction's ``refined.valid``) is kept
     when only one is; otherwise the one nearer ``near`` (robot frame), or
     without it the one nearer the sonar.
     """
@@ -319,14 +320,6 @@ def pattern_position(
         ref = np.zeros(2) if near is None else np.asarray(near, dtype=np.float64)
         return min(centres, key=lambda c: float(np.linalg.norm(c - ref)))
     return np.mean(centres, axis=0)
-
-
-def moving_readings(ex: LegExtraction) -> np.ndarray:
-    """Per reading of ``ex.scan``: whether it belongs to a cluster SCE kept as moving."""
-    lab = ex.clusters.labels
-    if ex.clusters.n_clusters == 0:
-        return np.zeros(lab.shape, dtype=bool)
-    return (lab >= 0) & np.asarray(ex.moving, dtype=bool)[np.maximum(lab, 0)]
 
 
 def _stance(ex: LegExtraction, k: int) -> bool:
@@ -582,9 +575,8 @@ def fix_candidates(
     gate = tracker.gate(t_scan)
     near_gate = min(gate, f.gate[1])  # beyond it (searching), leg patterns only
     cand: List[Candidate] = []
-    moved = moving_readings(ex)
     for pat in ex.patterns:
-        pos = pattern_position(ex.scan, pat, config, moved, near)
+        pos = pattern_position(ex.scan, pat, config, ex.refined.valid, near)
         cand.append((float(np.linalg.norm(pos - near)), pos, pat.indices, "legs"))
     got = cluster_fix(ex, near, near_gate, config)
     if got is not None:
