@@ -85,7 +85,9 @@ class Localization:
         ``fit_backward``, ``centres`` (1.0 when both scans gave two leg
         centres whose separations agree), ``agree_xy`` [m] and
         ``agree_phi`` [rad] between the method's and the centres' z (NaN
-        without centres), ``sd_phi`` [rad] from ``cov``); empty without
+        without centres), ``gap_diff`` [m] between the two scans' leg
+        separations (NaN without centres), ``centres_taken`` (1.0 when z
+        is the centres'), ``sd_phi`` [rad] from ``cov``); empty without
         an estimate.
     method : str
     message : str
@@ -258,14 +260,17 @@ def trusted(evidence: Dict[str, float], config: Config) -> Tuple[bool, str]:
 
     With two usable leg centres in both scans (``evidence["centres"]``),
     the estimate (sNDT's or the centres', ``MatchConfig.centres``) is
-    trusted when the rotation is constrained: ``sd_phi`` at most
-    ``trust_sd_phi``.  Without them sNDT stands alone, and on the
-    matching experiment it is then right on under a third of the pairs:
-    it is trusted only when it fits both scans (the lower fit ratio at
-    least ``trust_fit``) and the rotation is tight (``sd_phi`` at most
-    ``trust_sd_alone``).  Measured as a classifier in docs/matching.md
-    (the fit ratios and the agreement of sNDT and the centres did not
-    separate right from wrong where the centres exist).
+    trusted when the two scans' leg separations agree within ``trust_gap``
+    (a rigid motion keeps the separation; a centre misplaced by occlusion
+    does not), when sNDT's answer, if it was kept, turns the legs as the
+    centres do (``agree_phi`` at most ``trust_agree``), and when the
+    rotation is constrained (``sd_phi`` at most ``trust_sd_phi``).
+    Without them sNDT stands alone, and on the matching experiment it is
+    then right on under a third of the pairs: it is trusted only when it
+    fits both scans (the lower fit ratio at least ``trust_fit``) and the
+    rotation is tight (``sd_phi`` at most ``trust_sd_alone``).  Measured as
+    a classifier in docs/matching.md (the fit ratios did not separate
+    right from wrong where the centres exist).
 
     Parameters
     ----------
@@ -283,6 +288,15 @@ def trusted(evidence: Dict[str, float], config: Config) -> Tuple[bool, str]:
     m = config.match
     sd = evidence["sd_phi"]
     if evidence["centres"]:
+        gap = evidence["gap_diff"]
+        if not gap <= m.trust_gap:
+            return False, f"the leg separations differ by {gap:.3f} m (> {m.trust_gap:g})"
+        agree = evidence["agree_phi"]
+        if not evidence["centres_taken"] and not agree <= m.trust_agree:
+            return False, (
+                f"sNDT and the leg centres turn the legs differently ({agree:.3f} rad > "
+                f"{m.trust_agree:g})"
+            )
         if not sd <= m.trust_sd_phi:
             return False, f"rotation poorly constrained (sd {sd:.3f} rad > {m.trust_sd_phi:g})"
         return True, ""
@@ -497,7 +511,7 @@ def match_points(
         raise ValueError(
             f"unknown status rule {cfg.match.status!r}; one of {', '.join(STATUS_RULES)}"
         )
-    zc = None
+    zc, gap_diff = None, float("nan")
     if mode != "off" and ref_centres is not None and cur_centres is not None:
         rc, cc = np.asarray(ref_centres, dtype=float), np.asarray(cur_centres, dtype=float)
 
@@ -509,6 +523,7 @@ def match_points(
                 and abs(gap(rc) - gap(cc)) <= cfg.match.centres_tol):  # fmt: skip
             zc = register_centres(rc, cc)
             zc = zc if np.all(np.isfinite(zc)) else None
+            gap_diff = abs(gap(rc) - gap(cc)) if zc is not None else gap_diff
     back_grid = NDTGrid(cur, cfg.ndt)  # the current scan's field: the fits both ways
     if zc is not None and mode == "closed":
         closed = "closed-form registration of the leg centres"
@@ -516,7 +531,8 @@ def match_points(
         if out.fun == 0.0:
             message = closed + "; no current point falls in a reference cell there"
             return replace(out, status="no_overlap", message=message)
-        return _judged(out, objective, grid, back_grid, ref, cur, zc, zc, zc, True, closed, cfg)
+        return _judged(out, objective, grid, back_grid, ref, cur, zc, zc, zc, True, closed, cfg,
+                       gap_diff)  # fmt: skip
     if zc is not None and mode == "seed" and x0 is None:
         start = zc
     if method == "newton":
@@ -581,7 +597,7 @@ def match_points(
         return replace(out, status="no_overlap", fun=f, message=message)
     out = replace(out, fun=f)
     return _judged(out, objective, grid, back_grid, ref, cur, z, z_method, zc, success, message,
-                   cfg)  # fmt: skip
+                   cfg, gap_diff)  # fmt: skip
 
 
 def _judged(
@@ -597,6 +613,7 @@ def _judged(
     success: bool,
     message: str,
     cfg: Config,
+    gap_diff: float = float("nan"),
 ) -> Localization:
     """``out`` with the estimate z, its covariance, its evidence and its status.
 
@@ -621,11 +638,14 @@ def _judged(
         "agree_xy": float("nan"),
         "agree_phi": float("nan"),
         "sd_phi": float(np.sqrt(cov[2, 2])),
+        "gap_diff": float(gap_diff),
+        "centres_taken": 0.0,
     }
     if zc is not None and z_method is not zc:  # "closed" ran no method to compare with
         evidence["agree_xy"] = float(np.hypot(*(z_method[:2] - zc[:2])))
         evidence["agree_phi"] = abs(math.remainder(float(z_method[2] - zc[2]), 2 * math.pi))
     taken = zc is not None and z is zc
+    evidence["centres_taken"] = 1.0 if taken else 0.0
     out = replace(
         out, z=z, cov=cov, fit=fit, evidence=evidence, registration="centres" if taken else "sndt"
     )

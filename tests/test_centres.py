@@ -130,9 +130,9 @@ def test_fit_mode_keeps_a_good_sndt_fit_and_takes_the_centres_on_a_poor_one():
         return match_points(pts, pts, config=cfg, ref_centres=ref, cur_centres=cur)
 
     good = run(DEFAULT.match.centres_fit)  # a self-match fits perfectly: sNDT stands
-    assert np.all(np.abs(good.z) < 0.02) and "centres" not in good.message
+    assert np.all(np.abs(good.z) < 0.02) and good.registration == "sndt"
     poor = run(1.5)  # no fit reaches 1.5 times a perfect one: the centres' z
-    assert np.allclose(poor.z, z) and poor.ok and "centres" in poor.message
+    assert np.allclose(poor.z, z) and poor.ok and poor.registration == "centres"
 
 
 def _side_by_side(legs, step_deg=3.0):

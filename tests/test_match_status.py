@@ -58,10 +58,14 @@ def test_a_correct_estimate_the_optimizer_did_not_declare_is_ok_by_default():
 
 def test_trusted_rules_and_statuses():
     ev = dict(fit=0.95, fit_forward=0.95, fit_backward=0.95, centres=1.0, agree_xy=0.0,
-              agree_phi=0.0, sd_phi=0.02)  # fmt: skip
+              agree_phi=0.0, sd_phi=0.02, gap_diff=0.01, centres_taken=0.0)  # fmt: skip
     assert trusted(ev, DEFAULT) == (True, "")
-    assert not trusted({**ev, "sd_phi": 0.2}, DEFAULT)[0]  # rotation unconstrained
-    alone = {**ev, "centres": 0.0, "agree_phi": np.nan}
+    assert not trusted({**ev, "sd_phi": 0.25}, DEFAULT)[0]  # rotation unconstrained
+    assert not trusted({**ev, "gap_diff": 0.028}, DEFAULT)[0]  # a centre misplaced
+    assert not trusted({**ev, "gap_diff": np.nan}, DEFAULT)[0]
+    assert not trusted({**ev, "agree_phi": 0.15}, DEFAULT)[0]  # sNDT kept, turned otherwise
+    assert trusted({**ev, "agree_phi": 0.15, "centres_taken": 1.0}, DEFAULT)[0]  # z is theirs
+    alone = {**ev, "centres": 0.0, "agree_phi": np.nan, "gap_diff": np.nan}
     assert trusted(alone, DEFAULT)[0]
     assert not trusted({**alone, "fit_backward": 0.5}, DEFAULT)[0]  # one scan fits poorly
     assert not trusted({**alone, "sd_phi": 0.06}, DEFAULT)[0]

@@ -44,8 +44,10 @@ def test_symfit_keeps_a_good_fit_and_takes_the_centres_on_a_poor_one(pts):
     z = np.array([0.03, -0.02, 0.25])  # what the (here deliberately wrong) centres say
     wrong = apply_inverse(REF_CENTRES, z)
     good = _run(pts, pts, DEFAULT.match.centres_symfit, wrong)  # a self-match: sNDT stands
-    assert np.all(np.abs(good.z) < 0.02) and "centres" not in good.message
+    assert np.all(np.abs(good.z) < 0.02) and good.registration == "sndt"
+    assert good.status == "uncertain"  # sNDT and the centres turn the legs 0.25 rad apart
     poor = _run(pts, pts, 1.5, wrong)  # no fit reaches 1.5: the centres' z
     assert np.allclose(poor.z, z) and poor.ok and "centres" in poor.message
+    assert poor.registration == "centres"
     off = match_points(pts, pts)  # the default (centres off) is the paper's sNDT
     assert np.allclose(off.z, good.z)

@@ -192,18 +192,23 @@ class MatchConfig:
     status : str
         What makes an estimate ``"ok"`` (``hll.match.Localization.status``).
         ``"evidence"``: the evidence that predicts correctness
-        (``hll.match.trusted``: whether both scans gave leg centres, the
-        rotation's spread, the fit of each scan at z); otherwise
+        (``hll.match.trusted``: whether both scans gave leg centres, their
+        separations, sNDT's agreement with them, the rotation's spread, the
+        fit of each scan at z); otherwise
         ``"uncertain"``.  ``"converged"``: the optimizer's convergence
         criterion alone, otherwise ``"not_converged"`` (the paper's
         positives, Table II; ``hll.config.PAPER``).  Either way
         ``Localization.converged`` holds the optimizer's answer.  Source:
         ours; measured as a classifier in docs/matching.md.
-    trust_sd_phi : float
+    trust_gap, trust_agree, trust_sd_phi : float
         ``status = "evidence"``, both scans with two usable leg centres: the
-        rotation's standard deviation from ``cov`` (rad) must be at most
-        this.  Source: ours, the best of a grid on the matching experiment
-        (40 pairs per environment and box, seed 1; docs/matching.md).
+        two leg separations must agree within ``trust_gap`` (m), sNDT's
+        rotation, where its answer was kept, must agree with the centres'
+        within ``trust_agree`` (rad), and the rotation's standard deviation
+        from ``cov`` (rad) must be at most ``trust_sd_phi``.  Source: ours,
+        the best of a grid on the matching experiment (200 pairs per
+        environment and box, seed 1, CEDNLGSA; held out: seed 2;
+        docs/matching.md).
     trust_fit : float
         ``status = "evidence"`` without leg centres: the lower of the
         forward and backward fit ratios at z (``hll.match.symmetric_fit``'s
@@ -227,6 +232,8 @@ class MatchConfig:
     centres_fit: float = 0.90
     centres_symfit: float = 0.93
     status: str = "evidence"
-    trust_sd_phi: float = 0.10
+    trust_gap: float = 0.025
+    trust_agree: float = 0.10
+    trust_sd_phi: float = 0.20
     trust_fit: float = 0.90
     trust_sd_alone: float = 0.04
