@@ -72,6 +72,24 @@ def add_ping_ms(ap: argparse.ArgumentParser) -> None:
     )
 
 
+def add_motion_error(ap: argparse.ArgumentParser) -> None:
+    """``--motion-error`` of ``python -m hll.run`` and ``hll experiment table3``: the
+    simulated drive's relative error (``RobotSimConfig.motion_error``; None when not
+    given).  The range check is :func:`hll.config.with_motion_error`'s."""
+    from hll.config import DEFAULT
+
+    ap.add_argument(
+        "--motion-error",
+        type=float,
+        default=None,
+        metavar="SD",
+        help="relative error (standard deviation, drawn per move) of the simulated drive's "
+        "speed and turn rate; the loop then dead-reckons its pose from its commands, as on "
+        f"the robot (default {DEFAULT.sim.robot.motion_error:g}: the drive does what it is "
+        "told and the loop sees the true pose)",
+    )
+
+
 def _matching_arguments(p: argparse.ArgumentParser) -> None:
     """``--centres`` and ``--paper`` of ``hll match`` and ``hll plot``."""
     from hll.config import DEFAULT

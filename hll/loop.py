@@ -112,6 +112,7 @@ class CycleRecord:
     t_sweeps: float
     person_state: str = ""
     fix_sources: List[str] = field(default_factory=list)
+    pose_truth: Optional[List[float]] = None
 
     def to_json(self) -> Dict[str, Any]:
         return self.__dict__.copy()
@@ -432,6 +433,7 @@ def run_loop(
                     t_sweeps=sweeps_duration(ref, cur, t_acq),
                     person_state=tracker.state,
                     fix_sources=[f[2] for f in fixes],
+                    pose_truth=_pose_list(platform.pose_truth()),
                 )
                 result.cycles.append(r)
                 if rec is not None:
@@ -466,6 +468,10 @@ def run_loop(
         if rec is not None:
             rec.close()
     return result
+
+
+def _pose_list(pose) -> Optional[List[float]]:
+    return None if pose is None else [float(q) for q in pose]
 
 
 def _sweep(platform: Platform, sector) -> Scan:

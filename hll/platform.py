@@ -14,6 +14,7 @@ import time
 from typing import Any, Callable, Dict, Optional, Tuple
 
 import numpy as np
+import numpy.typing as npt
 
 from hll.closing import Closeable
 from hll.scan import Scan
@@ -50,6 +51,10 @@ class Platform(Closeable):
         """The platform's clock (s), the time base of its scans' timestamps."""
         raise NotImplementedError
 
+    def pose_truth(self) -> Optional[Pose]:
+        """True robot pose (world) now, where known (simulation); else None."""
+        return None
+
     def person_truth(self) -> Optional[np.ndarray]:
         """True person position (world, 2,) now, where known (simulation)."""
         return None
@@ -59,27 +64,48 @@ class Platform(Closeable):
 
 
 class SimPlatform(Platform):
-    """The simulator as a robot: sweeps and motion advance simulated time."""
+    """The simulator as a robot: sweeps and motion advance simulated time.
+
+    With ``RobotSimConfig.motion_error`` > 0 the simulated drive does not do
+    exactly what it is told: each move's speed and turn rate are off by a
+    relative error drawn per move, and :meth:`pose` is then dead reckoning
+    from the commands, as on the robot (:class:`HardwarePlatform`); with 0
+    the loop sees the simulator's true pose.
+    """
 
     kind = "simulator"
 
     def __init__(self, sim: Any) -> None:
         self.sim = sim
         self.v = self.omega = 0.0
+        self._error = float(sim.config.robot.motion_error)
+        # the drive's own stream: the simulator's first five children are its own
+        self._rng = np.random.default_rng(np.random.SeedSequence(sim.seed).spawn(6)[5])
+        self._dr = np.asarray(sim.robot_pose, dtype=np.float64).copy()
 
     def scan(self, sector: Optional[Tuple[float, float]] = None) -> Scan:
         return self.sim.scan(sector)
 
     def drive(self, v: float, omega: float, duration: float) -> None:
         self.v, self.omega = v, omega
-        self.sim.move_robot(v, omega, duration)
+        if self._error > 0:
+            e_v, e_w = self._rng.normal(0.0, self._error, 2)
+            self.sim.move_robot(v * (1.0 + e_v), omega * (1.0 + e_w), duration)
+            self._dr = dead_reckon(self._dr, v, omega, duration)
+        else:
+            self.sim.move_robot(v, omega, duration)
         self.stop()
 
     def stop(self) -> None:
         self.v = self.omega = 0.0
 
     def pose(self) -> Pose:
+        if self._error > 0:
+            return tuple(float(q) for q in self._dr)  # type: ignore[return-value]
         return self.sim.robot_pose
+
+    def pose_truth(self) -> Optional[Pose]:
+        return tuple(float(q) for q in self.sim.robot_pose)  # type: ignore[return-value]
 
     def now(self) -> float:
         return float(self.sim.time)
@@ -90,6 +116,18 @@ class SimPlatform(Platform):
 
     def _close(self) -> None:
         self.stop()
+
+
+def dead_reckon(pose: npt.ArrayLike, v: float, omega: float, dt: float) -> np.ndarray:
+    """``pose`` (x, y, theta) after ``dt`` s at ``(v, omega)``: a unicycle's exact arc."""
+    x, y, th = (float(q) for q in np.asarray(pose, dtype=np.float64))
+    if abs(omega) > 1e-9:
+        x += v / omega * (math.sin(th + omega * dt) - math.sin(th))
+        y -= v / omega * (math.cos(th + omega * dt) - math.cos(th))
+    else:
+        x += v * dt * math.cos(th)
+        y += v * dt * math.sin(th)
+    return np.array([x, y, math.remainder(th + omega * dt, 2 * math.pi)])
 
 
 class HardwarePlatform(Platform):
@@ -136,15 +174,8 @@ class HardwarePlatform(Platform):
                 self._advance(run.v, run.omega, run.seconds)
 
     def _advance(self, v: float, omega: float, dt: float) -> None:
-        """Dead-reckon ``dt`` s at ``(v, omega)`` (a unicycle's exact arc)."""
-        x, y, th = self._pose
-        if abs(omega) > 1e-9:
-            x += v / omega * (math.sin(th + omega * dt) - math.sin(th))
-            y -= v / omega * (math.cos(th + omega * dt) - math.cos(th))
-        else:
-            x += v * dt * math.cos(th)
-            y += v * dt * math.sin(th)
-        self._pose = np.array([x, y, math.remainder(th + omega * dt, 2 * math.pi)])
+        """Dead-reckon ``dt`` s at ``(v, omega)`` (:func:`dead_reckon`)."""
+        self._pose = dead_reckon(self._pose, v, omega, dt)
 
     def stop(self) -> None:
         self.driver.stop()

@@ -20,8 +20,15 @@ from typing import Any, Callable, List, Optional, TextIO, Tuple
 
 import numpy as np
 
-from hll.cli import add_ping_ms
-from hll.config import DEFAULT, Config, paper_loop, with_sweep, with_track_sector
+from hll.cli import add_motion_error, add_ping_ms
+from hll.config import (
+    DEFAULT,
+    Config,
+    paper_loop,
+    with_motion_error,
+    with_sweep,
+    with_track_sector,
+)
 from hll.loop import estimate_cycle, random_source, run_loop
 from hll.optimize import METHODS
 from hll.platform import HardwarePlatform, Platform, SimPlatform, on_raspberry_pi
@@ -65,6 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
         "in 2/3 of the time, see the README; on the robot: [sweep] in the TOML config)",
     )
     add_ping_ms(ap)
+    add_motion_error(ap)
     ap.add_argument(
         "--track-sector",
         type=float,
@@ -451,8 +459,10 @@ def main(argv: Optional[List[str]] = None) -> int:
                 half_deg=args.sector_deg,
                 ping_s=args.ping_s,
             )
+            base = with_motion_error(base, args.motion_error)
         except ValueError as exc:
-            print(f"hll.run: --step-deg/--sector-deg/--ping-ms: {exc}", file=sys.stderr)
+            print(f"hll.run: --step-deg/--sector-deg/--ping-ms/--motion-error: {exc}",
+                  file=sys.stderr)  # fmt: skip
             return 2
         if args.paper:
             base = paper_loop(base)

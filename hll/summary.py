@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING, Any, Dict, List, Optional, TextIO, cast
 
 import numpy as np
 
+from hll.tracking import to_robot, to_world
+
 if TYPE_CHECKING:
     from hll.loop import CycleRecord, RunResult
 
@@ -48,7 +50,9 @@ def summarize(result: RunResult) -> Dict[str, Any]:
     out: Dict[str, Any] = {"cycles": len(cyc), "reason": result.reason}
     if not cyc:
         return out
-    poses = np.array([c.pose for c in cyc])
+    # the robot's true path where known (the loop's own pose is dead reckoning
+    # when the simulated drive errs, RobotSimConfig.motion_error)
+    poses = np.array([c.pose if c.pose_truth is None else c.pose_truth for c in cyc])
     out["path_length_m"] = float(np.sum(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1)))
     out["time_s"] = float(cyc[-1].time - cyc[0].time)
     out["ok_cycles"] = sum(c.status == "ok" for c in cyc)
@@ -66,7 +70,7 @@ def summarize(result: RunResult) -> Dict[str, Any]:
         out["robot_path_mae_y_m"] = float(np.mean(np.abs(e[:, 1])))
         out["robot_path_rmse_m"] = float(np.sqrt(np.mean(np.sum(e**2, axis=1))))
         out["person_path_length_m"] = float(np.sum(np.linalg.norm(np.diff(truth, axis=0), axis=1)))
-    pairs = [(c.track, c.person_truth) for c in cyc if c.track and c.person_truth]
+    pairs = [(_believed(c), c.person_truth) for c in cyc if c.track and c.person_truth]
     if pairs:
         e = np.array([np.subtract(a, b) for a, b in pairs])
         out["track_mae_x_m"] = float(np.mean(np.abs(e[:, 0])))
@@ -76,6 +80,19 @@ def summarize(result: RunResult) -> Dict[str, Any]:
         out["track_ok_fraction"] = float(np.mean(d < TRACK_OK_M))
         out["track_end_ok"] = bool(d[-1] < TRACK_OK_M)
     return out
+
+
+def _believed(c: CycleRecord) -> List[float]:
+    """Where the track puts the person, in the true world frame.
+
+    The track is kept in the loop's frame (its pose); where that pose is
+    dead reckoning off the true one, the person is where the track puts
+    them relative to the robot, from the robot's true pose.
+    """
+    track = cast(List[float], c.track)  # only cycles with a track are asked
+    if c.pose_truth is None or list(c.pose_truth) == list(c.pose):
+        return track
+    return to_world(c.pose_truth, to_robot(c.pose, track)).tolist()
 
 
 def _densify(path: np.ndarray, step: float) -> np.ndarray:

@@ -87,10 +87,9 @@ def test_every_device_and_platform_is_closeable(factory):
 
 
 def test_sim_platform_close():
-    class Sim:
-        pass
+    from hll.sim import Simulator
 
-    p = SimPlatform(Sim())
+    p = SimPlatform(Simulator("corridor", seed=0))
     p.v = 0.3
     with p:
         pass

@@ -22,7 +22,7 @@ Every name is importable from ``hll.config``; the sub-modules group them:
 - :mod:`hll.config.experiment`: the paper's protocol (``ExperimentConfig``).
 - :mod:`hll.config.core`: ``Config``, ``DEFAULT``, ``PAPER`` (the paper's
   method, :func:`paper_config`), :func:`paper_loop` (the paper's loop and
-  method), ``with_sweep``, ``with_track_sector``.
+  method), ``with_sweep``, ``with_track_sector``, ``with_motion_error``.
 - :mod:`hll.hardware.config`: the robot (``RobotConfig`` and its tables),
   beside its TOML loader; it imports no GPIO library.
 """
@@ -34,6 +34,7 @@ from hll.config.core import (
     Config,
     paper_config,
     paper_loop,
+    with_motion_error,
     with_sweep,
     with_track_sector,
 )
@@ -110,6 +111,7 @@ __all__ = [
     "paper_config",
     "speed_of_sound",
     "paper_loop",
+    "with_motion_error",
     "with_sweep",
     "with_track_sector",
 ]

@@ -123,6 +123,22 @@ def with_track_sector(config: Config, half_deg: Optional[float]) -> Config:
     return replace(config, follow=replace(config.follow, track_sector=half_deg or None))
 
 
+def with_motion_error(config: Config, motion_error: Optional[float]) -> Config:
+    """``config`` with ``sim.robot.motion_error`` = ``motion_error`` (None: unchanged).
+
+    Raises
+    ------
+    ValueError
+        Unless ``motion_error`` is in [0, 1).
+    """
+    if motion_error is None:
+        return config
+    if not 0 <= motion_error < 1:
+        raise ValueError(f"the motion error must be in [0, 1), got {motion_error!r}")
+    robot = replace(config.sim.robot, motion_error=float(motion_error))
+    return replace(config, sim=replace(config.sim, robot=robot))
+
+
 FOLLOW_BEYOND_PAPER: Dict[str, Any] = {
     # the paper sweeps its whole 180° span for every scan
     "track_sector": None,

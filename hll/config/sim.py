@@ -251,10 +251,21 @@ class RobotSimConfig:
     substep_s : float
         Integration step (s) of ``move_robot``; collisions are checked at
         each.
+    motion_error : float
+        Standard deviation of the relative error of each move's speed and
+        turn rate (drawn per move, independently) that the simulated drive
+        makes (:class:`hll.platform.SimPlatform`).  The paper's robot has no
+        wheel encoders, so on it the loop's pose is dead reckoning from the
+        commands; with a positive value the simulated loop's is too, and
+        only the experiments' figures see the true pose.  Source: ours;
+        0 (the drive does what it is told, the true pose) so that every
+        figure measured before stays; the paper gives no drive errors.
+        See docs/tuning.md#robotsimconfig-motion_error.
     """
 
     radius: float = 0.12
     substep_s: float = 0.02
+    motion_error: float = 0.0
 
 
 @dataclass(frozen=True)

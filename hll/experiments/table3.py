@@ -46,8 +46,15 @@ import zlib
 from dataclasses import dataclass, replace
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
-from hll.cli import add_ping_ms
-from hll.config import DEFAULT, Config, paper_loop, with_sweep, with_track_sector
+from hll.cli import add_motion_error, add_ping_ms
+from hll.config import (
+    DEFAULT,
+    Config,
+    paper_loop,
+    with_motion_error,
+    with_sweep,
+    with_track_sector,
+)
 from hll.experiments import command
 from hll.experiments.campaign import execute, progress
 from hll.optimize import METHODS
@@ -675,6 +682,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         f"(FollowConfig.track_sector, default {DEFAULT.follow.track_sector:g}; "
         "0: the whole sweep every time, as the paper; our loop only)",
     )
+    add_motion_error(ap)
     ap.add_argument(
         "--association",
         choices=ASSOCIATIONS,
@@ -703,6 +711,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             ping_s=a.ping_s,
         )
         cfg = with_track_sector(cfg, a.track_sector)
+        cfg = with_motion_error(cfg, a.motion_error)
     except ValueError as exc:
         return inv.fail(exc)
     try:

@@ -78,6 +78,8 @@ def _check_config(cfg: SimConfig) -> None:
         raise ValueError("servo: times must be >= 0 (ping_cycle_s > 0)")
     if cfg.robot.radius <= 0 or cfg.robot.substep_s <= 0:
         raise ValueError("robot: radius and substep_s must be > 0")
+    if not 0 <= cfg.robot.motion_error < 1:
+        raise ValueError(f"robot: motion_error must be in [0, 1), got {cfg.robot.motion_error!r}")
 
 
 def _rot_into(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
