@@ -123,3 +123,13 @@ def test_path_rejects_bad_input():
         Path([(0, 0), (1, 0)], 0.0, 1.0)
     with pytest.raises(ValueError):
         ActorSpec(((1, 1), (1, 1)))
+
+
+BAD_PACES = [(5e-324, 1.0), (0.0, 1.0), (11.0, 1.0), (float("nan"), 1.0), (0.5, 1e308), (0.5, -1.0)]
+
+
+@pytest.mark.parametrize("speed, pause", BAD_PACES)
+def test_a_path_built_in_python_takes_the_world_files_ranges(speed, pause):
+    """A subnormal speed or a huge pause made the timetable infinite (as in a world file)."""
+    with pytest.raises(ValueError, match="speed must be in|pause_s must be in"):
+        Path([(0.0, 0.0), (1.0, 0.0)], speed, pause)

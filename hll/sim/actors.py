@@ -28,7 +28,7 @@ from typing import Optional, Tuple
 import numpy as np
 
 from hll.config import GaitConfig
-from hll.sim.world import ActorSpec
+from hll.sim.world import PAUSE_MAX_S, SPEED_RANGE, ActorSpec
 
 POSES = ("TLA", "SJM", "FWS", "TLT", "other")
 
@@ -126,8 +126,12 @@ class Path:
         w = np.asarray(waypoints, dtype=float).reshape(-1, 2)
         if len(w) < 2 or not np.all(np.isfinite(w)):
             raise ValueError("a path needs at least two finite waypoints")
-        if not (speed > 0 and math.isfinite(speed)) or not (pause_s >= 0):
-            raise ValueError("speed must be > 0 and pause_s >= 0")
+        if not SPEED_RANGE[0] <= speed <= SPEED_RANGE[1]:
+            raise ValueError(
+                f"speed must be in [{SPEED_RANGE[0]}, {SPEED_RANGE[1]}] m/s, got {speed!r}"
+            )
+        if not 0 <= pause_s <= PAUSE_MAX_S:
+            raise ValueError(f"pause_s must be in [0, {PAUSE_MAX_S:g}] s, got {pause_s!r}")
         self.loop = bool(loop)
         self.speed = float(speed)
         self.pause_s = float(pause_s)

@@ -63,6 +63,9 @@ class WorldFileError(ValueError):
 SPEED_RANGE = (0.001, 10.0)
 """An actor's walking speed (m/s): a crawl to a sprint."""
 
+PAUSE_MAX_S = 86400.0
+"""An actor's longest pause (s) at a waypoint: a day (longer overflows the timetable)."""
+
 
 @dataclass(frozen=True)
 class ActorSpec:
@@ -109,8 +112,10 @@ class ActorSpec:
             v = getattr(self, name)
             if v is not None and not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
-        if self.pause_s is not None and self.pause_s > 86400.0:
-            raise ValueError(f"pause_s must be at most a day (86400 s), got {self.pause_s!r}")
+        if self.pause_s is not None and self.pause_s > PAUSE_MAX_S:
+            raise ValueError(
+                f"pause_s must be at most a day ({PAUSE_MAX_S:g} s), got {self.pause_s!r}"
+            )
         if self.speed is not None and not SPEED_RANGE[0] <= self.speed <= SPEED_RANGE[1]:
             raise ValueError(
                 f"speed must be in [{SPEED_RANGE[0]}, {SPEED_RANGE[1]}] m/s, got {self.speed!r}"
