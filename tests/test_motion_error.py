@@ -122,3 +122,16 @@ def test_the_motion_error_reaches_the_simulated_drive(tmp_path):
     assert main(["--sim", "--motion-error", "0.15", "--cycles", "3", "--seed", "1",
                  "--json", str(out)]) == 0  # fmt: skip
     assert json.loads(out.read_text())["cycles"] == 3
+
+
+def test_table3_says_the_drive_errs(tmp_path):
+    from hll.experiments import table3
+
+    cfg = _config(0.1)
+    table3.run_table3(str(tmp_path), envs=["turn90"], cycles=1, duration=8.0, config=cfg,
+                      show_progress=False)  # fmt: skip
+    text = (tmp_path / "table3.md").read_text()
+    assert "the drive errs by 10 % per move" in text
+    table3.run_table3(str(tmp_path), envs=["turn90"], cycles=1, duration=8.0,
+                      show_progress=False)  # fmt: skip
+    assert "the drive errs" not in (tmp_path / "table3.md").read_text()

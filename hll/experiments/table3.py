@@ -379,6 +379,7 @@ def markdown(
     step_deg: Optional[float] = None,
     sector: Optional[Tuple[float, float]] = None,
     track_sector: Optional[float] = None,
+    motion_error: float = 0.0,
 ) -> str:
     """Table III in the paper's layout, each cell "ours (paper)", plus run details.
 
@@ -386,7 +387,8 @@ def markdown(
     map), one row per loop (``summary["loop"]``, ours and/or the paper's);
     with more repetitions, a robustness table sums up all of them.  A
     scenario beyond the paper's maps has no "(paper)" figures.
-    ``step_deg``, ``sector`` and ``track_sector`` describe our loop's sweep.
+    ``step_deg``, ``sector`` and ``track_sector`` describe our loop's sweep;
+    a ``motion_error`` (``RobotSimConfig.motion_error``) is said.
     """
     every = list(summaries)
     summaries = [s for s in every if s.get("rep", 0) == 0]
@@ -397,6 +399,11 @@ def markdown(
             "" if track_sector is None else (f", ±{track_sector:g}° around the person once tracked")
         )
         setup += f" (sweep {sector[0]:+g}° to {sector[1]:+g}°{tracked})"
+    if motion_error:
+        setup += (
+            f" (the drive errs by {100 * motion_error:g} % per move and both loops dead-reckon; "
+            "the figures use the true pose)"
+        )
     lines = [
         "# Table III and Fig. 9 reproduction (simulator)",
         "",
@@ -575,6 +582,7 @@ def run_table3(
                 sv.step_deg,
                 (sv.start_deg, sv.stop_deg),
                 cfg.follow.track_sector,
+                cfg.sim.robot.motion_error,
             )
         )
     return list(summaries)
