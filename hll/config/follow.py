@@ -32,7 +32,8 @@ class FollowConfig:
     k_v, k_omega : float
         Proportional gains (1/s): forward speed per metre of distance error
         and turn rate per radian of bearing.  1/3 s⁻¹ makes the robot reach
-        the set distance and face the legs at the end of one 3 s move.
+        the set distance and face the legs at the end of one 3 s move;
+        0.5 measured no better (docs/tuning.md, "Session of 2026-12-24").
     max_v, max_omega : float
         Speed limits (m/s, rad/s) of the follower's commands.
     sigma_position : float
