@@ -518,12 +518,13 @@ def match_points(
         def gap(c: np.ndarray) -> float:
             return float(np.hypot(*(c[1] - c[0])))
 
-        if (rc.shape == (2, 2) and cc.shape == (2, 2) and np.all(np.isfinite(rc))
-                and np.all(np.isfinite(cc))
-                and abs(gap(rc) - gap(cc)) <= cfg.match.centres_tol):  # fmt: skip
-            zc = register_centres(rc, cc)
-            zc = zc if np.all(np.isfinite(zc)) else None
-            gap_diff = abs(gap(rc) - gap(cc)) if zc is not None else gap_diff
+        usable = (rc.shape == (2, 2) and cc.shape == (2, 2) and np.all(np.isfinite(rc))
+                  and np.all(np.isfinite(cc)))  # fmt: skip
+        diff = abs(gap(rc) - gap(cc)) if usable else float("nan")
+        if diff <= cfg.match.centres_tol:
+            z_c = register_centres(rc, cc)
+            if np.all(np.isfinite(z_c)):
+                zc, gap_diff = z_c, diff
     back_grid = NDTGrid(cur, cfg.ndt)  # the current scan's field: the fits both ways
     if zc is not None and mode == "closed":
         closed = "closed-form registration of the leg centres"
@@ -613,7 +614,7 @@ def _judged(
     success: bool,
     message: str,
     cfg: Config,
-    gap_diff: float = float("nan"),
+    gap_diff: float,
 ) -> Localization:
     """``out`` with the estimate z, its covariance, its evidence and its status.
 
