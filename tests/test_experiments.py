@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hll.config import PAPER
+from hll.config import PAPER, with_motion_error
 from hll.experiments import report, table2, table3
 from hll.match import STATUSES
 
@@ -284,6 +284,61 @@ def test_truth_choice_takes_the_candidate_nearest_the_truth_or_none():
     assert choose(ex, [decoy]) is None  # 0.4 m off the person: no fix at all
     assert truth_choice(0.5)(ex, [decoy]) is decoy
     assert choose(ex, []) is None
+
+
+def test_truth_placed_moves_the_chosen_fix_to_the_truth_one_leg_fixes_alone_if_asked():
+    """The placement ceiling: the truth's choice, at the truth; one-leg fixes alone on request."""
+    from types import SimpleNamespace
+
+    from hll.experiments.follow_oracle import one_leg, truth_placed
+
+    legs = np.zeros((4, 2, 2))
+    legs[:, 0], legs[:, 1] = [0.5, -0.1], [0.5, 0.1]  # the pair's centre at (0.5, 0)
+    labels = ["leg0", "leg0", "leg0", "leg1"]
+    truth = {"legs_robot_per_reading": legs.tolist(), "labels": labels}
+    ex = SimpleNamespace(scan=SimpleNamespace(truth=truth))
+    near_leg = (0.0, np.array([0.5, -0.1]), np.array([0, 1]), "legs")  # one leg: 0.1 m off
+    pair = (0.0, np.array([0.55, 0.0]), np.array([2, 3]), "cluster")  # both legs: 5 cm off
+    assert one_leg(ex, near_leg[2]) and not one_leg(ex, pair[2])
+    for cand in (near_leg, pair):
+        got = truth_placed()(ex, [cand])
+        assert got[0] == cand[0] and got[2] is cand[2] and got[3] == cand[3]
+        np.testing.assert_allclose(got[1], [0.5, 0.0], atol=1e-12)
+    np.testing.assert_allclose(truth_placed(only_one_leg=True)(ex, [near_leg])[1], [0.5, 0.0])
+    assert truth_placed(only_one_leg=True)(ex, [pair]) is pair  # both legs: its own place
+    far = (0.0, np.array([0.5, 0.5]), np.array([0, 1]), "legs")
+    assert truth_placed()(ex, [far]) is None  # beyond max_error: no fix, as truth_choice
+
+
+def test_table3_oracle_association_fixes_the_true_person_and_says_so(tmp_path):
+    """``--association oracle``: every fix is the simulator's person, and the report says so."""
+    from hll.loop import run_loop
+    from hll.platform import SimPlatform
+    from hll.sim import Simulator
+
+    assert table3._fix_source("oracle") is None  # without a simulator: the name checked only
+    sim = Simulator(ENV, seed=1)
+    source = table3._fix_source("oracle", sim)
+    fixes = []
+
+    def spy(tracker, pose, exs, config):
+        out = source(tracker, pose, exs, config)
+        fixes.extend(out)
+        return out
+
+    run_loop(SimPlatform(sim), cycles=2, method="newton", log=lambda s: None, fix_source=spy)
+    assert fixes and all(src == "oracle" for _, _, src in fixes)
+    for t, p, _ in fixes:
+        np.testing.assert_allclose(p, sim.legs_world(t).mean(axis=0), atol=1e-12)
+    s = table3.run_scenario(
+        ENV, str(tmp_path), cycles=1, seed=0, config=CFG, plot=False, association="oracle"
+    )
+    assert s["association"] == "oracle"
+    assert "(fixes: the true person in every sweep" in table3.markdown([dict(s, rep=0)])
+    assert "(fixes:" not in table3.markdown([dict(s, rep=0, association="config")])
+    drifting = with_motion_error(CFG, 0.1)  # the loop's frame is dead reckoning: refused
+    with pytest.raises(ValueError, match="exact drive"):
+        table3.run_table3(str(tmp_path), envs=[ENV], config=drifting, association="oracle")
 
 
 def test_table3_association_truth_runs_the_loop_on_its_own_candidates(tmp_path):

@@ -10,7 +10,10 @@ drive, the sonar's blind spots) is the loop's own.  Comparing noise levels
 with the loop's real fixes (3-10 cm off, and sometimes on the wrong object)
 separates what the follower can do from what the fixes let it do.
 :func:`truth_choice` keeps the loop's own fixes and replaces only the
-choice among them (``hll experiment table3 --association truth``).
+choice among them (``hll experiment table3 --association truth``),
+:func:`truth_placed` also their placement (``truth-placed``,
+``truth-placed-one-leg``), and ``--association oracle`` runs
+:func:`oracle_fixes` on every scenario of Table III.
 
 Run ``python -m hll.experiments.follow_oracle --help``.
 """
@@ -29,7 +32,9 @@ from hll.experiments.campaign import execute
 from hll.experiments.command import ENVS
 
 
-def oracle_fixes(sim: Any, noise_m: float, rng: np.random.Generator, max_range: float = 0.8):
+def oracle_fixes(
+    sim: Any, noise_m: float, rng: Optional[np.random.Generator] = None, max_range: float = 0.8
+):
     """A ``fix_source`` for :func:`hll.loop.run_loop` that reads the simulator's truth.
 
     Parameters
@@ -38,10 +43,13 @@ def oracle_fixes(sim: Any, noise_m: float, rng: np.random.Generator, max_range: 
         The simulator the loop runs on (its scans carry the truth).
     noise_m : float
         Standard deviation (m) of the Gaussian noise on each axis of a fix.
-    rng : numpy.random.Generator
+    rng : numpy.random.Generator, optional
+        The noise's draws (needed with ``noise_m`` > 0).
     max_range : float
         The sonar's range (m): beyond it, or behind the sweep, no fix.
     """
+    if noise_m > 0 and rng is None:
+        raise ValueError("oracle_fixes: noise needs an rng")
 
     def fixes(tracker, pose, exs, config) -> List[tuple]:
         out = []
@@ -52,7 +60,9 @@ def oracle_fixes(sim: Any, noise_m: float, rng: np.random.Generator, max_range: 
             k = int(np.argmin(np.abs(np.angle(np.exp(1j * (bearing - scan.bearings))))))
             if np.hypot(*legs[k]) < max_range and abs(bearing[k]) < np.pi / 2:
                 t = float(scan.times[k])
-                p = sim.legs_world(t).mean(axis=0) + rng.normal(0.0, noise_m, 2)
+                p = sim.legs_world(t).mean(axis=0)
+                if rng is not None and noise_m > 0:
+                    p = p + rng.normal(0.0, noise_m, 2)
                 tracker.update(t, p)
                 out.append((t, p, "oracle"))
         return out
@@ -80,6 +90,34 @@ def truth_choice(max_error: float = 0.35):
         err = [float(np.linalg.norm(c[1] - legs[c[2]].mean(axis=(0, 1)))) for c in candidates]
         k = int(np.argmin(err))
         return candidates[k] if err[k] <= max_error else None
+
+    return choose
+
+
+def one_leg(ex, idx) -> bool:
+    """Whether readings ``idx`` of a simulated scan hit one of the person's legs, not both."""
+    labels = {ex.scan.truth["labels"][i] for i in np.asarray(idx)}
+    return ("leg0" in labels) != ("leg1" in labels)
+
+
+def truth_placed(max_error: float = 0.35, only_one_leg: bool = False):
+    """:func:`truth_choice`, and the chosen fix placed at the truth.
+
+    The candidate the truth chooses is moved to the true leg-pair centre at
+    its readings (``only_one_leg``: only a candidate whose readings hit one
+    of the legs and not the other, :func:`one_leg`; the others keep the
+    loop's placement).  Against :func:`truth_choice` it measures what the
+    placement of the fixes costs the follower, with detection and choice
+    perfect.
+    """
+    referee = truth_choice(max_error)
+
+    def choose(ex, candidates):
+        got = referee(ex, candidates)
+        if got is None or (only_one_leg and not one_leg(ex, got[2])):
+            return got
+        legs = np.asarray(ex.scan.truth["legs_robot_per_reading"])
+        return (got[0], legs[got[2]].mean(axis=(0, 1)), got[2], got[3])
 
     return choose
 

@@ -79,8 +79,21 @@ WORLDS_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file
 LOOPS: Dict[str, Callable[[Config], Config]] = {"ours": lambda c: c, "paper": paper_loop}
 """The loops a scenario can run with: ``ours`` (the config as given) and the paper's."""
 
-ASSOCIATIONS = ("config", "nearest", "truth")
-"""How a scan's fix is chosen among its candidates (:func:`run_scenario`)."""
+ASSOCIATION_NOTES = {
+    "config": "",
+    "nearest": "the candidate nearest the prediction, no hypotheses",
+    "truth": "the candidate nearest the simulator's truth (an experiment)",
+    "truth-placed": "the candidate nearest the truth, placed at the truth (an experiment)",
+    "truth-placed-one-leg": "the candidate nearest the truth, placed at the truth where its "
+    "readings hit one leg alone (an experiment)",
+    "oracle": "the true person in every sweep that passes them in range, no detection "
+    "(an experiment)",
+}
+"""What each association means, for the report."""
+
+ASSOCIATIONS = tuple(ASSOCIATION_NOTES)
+"""How a scan's fix is chosen among its candidates (:func:`run_scenario`); the last four
+are experiments that read the simulator's truth."""
 
 DEFAULT_DURATION_S = 300.0
 """Seconds to follow in a scenario that is not a paper map and whose person loops."""
@@ -210,21 +223,39 @@ def _seed(base: int, env: str) -> int:
     return int(np.random.SeedSequence([int(base), k, 3]).generate_state(1)[0])
 
 
-def _fix_source(association: str) -> Optional[Callable[..., Any]]:
-    """The ``fix_source`` of :func:`hll.loop.run_loop` for an association (:data:`ASSOCIATIONS`)."""
+def _fix_source(
+    association: str, sim: Any = None, motion_error: float = 0.0
+) -> Optional[Callable[..., Any]]:
+    """The ``fix_source`` of :func:`hll.loop.run_loop` for an association (:data:`ASSOCIATIONS`).
+
+    ``sim``: the run's :class:`hll.sim.Simulator`, which ``"oracle"`` reads (without it,
+    only the name is checked).  ``"oracle"`` places its fixes in the true world frame, so it
+    is refused with a drive error (``motion_error`` > 0), where the loop's frame is dead
+    reckoning.
+    """
     if association not in ASSOCIATIONS:
         raise ValueError(
             f"unknown association {association!r}; available: {', '.join(ASSOCIATIONS)}"
         )
+    if association == "oracle" and motion_error > 0:
+        raise ValueError(
+            "association 'oracle' gives fixes in the true world frame: it needs an exact "
+            "drive (no --motion-error)"
+        )
     if association == "config":
         return None  # the loop's own, by config.follow.hypotheses
+    from hll.experiments import follow_oracle
     from hll.tracking import track_scans
 
+    if association == "oracle":
+        return None if sim is None else follow_oracle.oracle_fixes(sim, 0.0, None)
+    if association == "nearest":
+        return track_scans
     if association == "truth":
-        from hll.experiments.follow_oracle import truth_choice
-
-        return functools.partial(track_scans, choose=truth_choice())
-    return track_scans
+        choose = follow_oracle.truth_choice()
+    else:
+        choose = follow_oracle.truth_placed(only_one_leg=association.endswith("one-leg"))
+    return functools.partial(track_scans, choose=choose)
 
 
 def run_scenario(
@@ -271,7 +302,14 @@ def run_scenario(
         (:func:`hll.tracking.track_scans`); ``"truth"``: that, but the
         candidate nearest the simulator's truth, none beyond 0.35 m
         (:func:`hll.experiments.follow_oracle.truth_choice`), an experiment:
-        the ceiling of any data association on the loop's own fixes.
+        the ceiling of any data association on the loop's own fixes;
+        ``"truth-placed"``: that, and the fix placed at the truth
+        (``"truth-placed-one-leg"``: only a fix whose readings hit one leg
+        alone; :func:`~hll.experiments.follow_oracle.truth_placed`);
+        ``"oracle"``: no detection at all, a fix at the true person for every
+        sweep that passes them in range
+        (:func:`~hll.experiments.follow_oracle.oracle_fixes`, no noise): the
+        follower's ceiling.
 
     Returns
     -------
@@ -296,9 +334,9 @@ def run_scenario(
     if duration is None:
         duration = scenario_duration(scenario.source, cfg)
     s = _seed(seed, env)
-    fix_source = _fix_source(association)
     t0 = time.perf_counter()
     platform = SimPlatform(Simulator(scenario.source, seed=s, config=cfg))
+    fix_source = _fix_source(association, platform.sim, cfg.sim.robot.motion_error)
     result = run_loop(
         platform,
         cycles=cycles or ex.table3_cycles,
@@ -388,7 +426,8 @@ def markdown(
     with more repetitions, a robustness table sums up all of them.  A
     scenario beyond the paper's maps has no "(paper)" figures.
     ``step_deg``, ``sector`` and ``track_sector`` describe our loop's sweep;
-    a ``motion_error`` (``RobotSimConfig.motion_error``) is said.
+    a ``motion_error`` (``RobotSimConfig.motion_error``) and an association
+    other than the loop's own (``summary["association"]``) are said.
     """
     every = list(summaries)
     summaries = [s for s in every if s.get("rep", 0) == 0]
@@ -399,6 +438,9 @@ def markdown(
             "" if track_sector is None else (f", ±{track_sector:g}° around the person once tracked")
         )
         setup += f" (sweep {sector[0]:+g}° to {sector[1]:+g}°{tracked})"
+    note = ASSOCIATION_NOTES.get(str(every[0].get("association", "config")), "") if every else ""
+    if note:
+        setup += f" (fixes: {note})"
     if motion_error:
         setup += (
             f" (the drive errs by {100 * motion_error:g} % per move and both loops dead-reckon; "
@@ -550,7 +592,7 @@ def run_table3(
         raise ValueError(f"unknown loop(s) {bad!r}; available: {', '.join(LOOPS)}")
     os.makedirs(out, exist_ok=True)
     configs = {k: LOOPS[k](cfg) for k in dict.fromkeys(loops)}
-    _fix_source(association)  # refused here, before any run
+    _fix_source(association, motion_error=cfg.sim.robot.motion_error)  # refused before any run
     kw = dict(method=method, cycles=cycles, duration=duration, association=association)
     runs = [(sc.source, r, k) for r in range(reps) for sc in scenarios for k in configs]
 
@@ -699,7 +741,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         "the followed track takes the nearest, with FollowConfig.hypotheses alternatives "
         "kept; the paper's loop: the nearest), the nearest with no hypotheses, or, as an "
         "experiment, the one nearest the simulator's truth and none beyond 0.35 m (the "
-        "ceiling of any data association)",
+        "ceiling of any data association); truth-placed: that, placed at the truth "
+        "(truth-placed-one-leg: only fixes whose readings hit one leg alone); oracle: a fix "
+        "at the true person in every sweep that passes them in range (the follower's "
+        "ceiling)",
     )
     a = ap.parse_args(inv.argv)
     if a.cycles < 1 or a.reps < 1:
