@@ -242,15 +242,12 @@ def test_table3_repetitions_add_a_robustness_table(tmp_path):
         table3.run_table3(str(tmp_path), envs=[ENV], cycles=1, config=CFG, reps=0)
 
 
-def test_follow_oracle_feeds_the_loop_the_truth(capsys):
-    from hll.experiments import follow_oracle
+def assert_fixes_the_true_person(sim, source) -> None:
+    """Two loop cycles on ``sim`` fed by ``source``: fixes made, every one the true person."""
     from hll.loop import run_loop
     from hll.platform import SimPlatform
-    from hll.sim import Simulator
 
-    sim = Simulator(ENV, seed=0)
     fixes = []
-    source = follow_oracle.oracle_fixes(sim, 0.0, np.random.default_rng(0))
 
     def spy(tracker, pose, exs, config):
         out = source(tracker, pose, exs, config)
@@ -261,6 +258,15 @@ def test_follow_oracle_feeds_the_loop_the_truth(capsys):
     assert fixes and all(src == "oracle" for _, _, src in fixes)
     for t, p, _ in fixes:  # noise 0: the true person, at the beam's time
         np.testing.assert_allclose(p, sim.legs_world(t).mean(axis=0), atol=1e-12)
+
+
+def test_follow_oracle_feeds_the_loop_the_truth(capsys):
+    from hll.experiments import follow_oracle
+    from hll.sim import Simulator
+
+    sim = Simulator(ENV, seed=0)
+    source = follow_oracle.oracle_fixes(sim, 0.0, np.random.default_rng(0))
+    assert_fixes_the_true_person(sim, source)
     argv = ["--envs", ENV, "--seeds", "1", "--cycles", "2", "--noise", "0.05"]
     assert follow_oracle.main(argv) == 0
     out = capsys.readouterr().out
@@ -312,24 +318,11 @@ def test_truth_placed_moves_the_chosen_fix_to_the_truth_one_leg_fixes_alone_if_a
 
 def test_table3_oracle_association_fixes_the_true_person_and_says_so(tmp_path):
     """``--association oracle``: every fix is the simulator's person, and the report says so."""
-    from hll.loop import run_loop
-    from hll.platform import SimPlatform
     from hll.sim import Simulator
 
     assert table3._fix_source("oracle") is None  # without a simulator: the name checked only
     sim = Simulator(ENV, seed=1)
-    source = table3._fix_source("oracle", sim)
-    fixes = []
-
-    def spy(tracker, pose, exs, config):
-        out = source(tracker, pose, exs, config)
-        fixes.extend(out)
-        return out
-
-    run_loop(SimPlatform(sim), cycles=2, method="newton", log=lambda s: None, fix_source=spy)
-    assert fixes and all(src == "oracle" for _, _, src in fixes)
-    for t, p, _ in fixes:
-        np.testing.assert_allclose(p, sim.legs_world(t).mean(axis=0), atol=1e-12)
+    assert_fixes_the_true_person(sim, table3._fix_source("oracle", sim))
     s = table3.run_scenario(
         ENV, str(tmp_path), cycles=1, seed=0, config=CFG, plot=False, association="oracle"
     )

@@ -87,11 +87,19 @@ def truth_choice(max_error: float = 0.35):
         if per is None or not candidates:
             return None
         legs = np.asarray(per)
-        err = [float(np.linalg.norm(c[1] - legs[c[2]].mean(axis=(0, 1)))) for c in candidates]
+        err = [float(np.linalg.norm(c[1] - true_centre(legs, c[2]))) for c in candidates]
         k = int(np.argmin(err))
         return candidates[k] if err[k] <= max_error else None
 
     return choose
+
+
+def true_centre(legs: np.ndarray, idx) -> np.ndarray:
+    """The true leg-pair centre (robot frame) at readings ``idx``.
+
+    ``legs``: a simulated scan's ``truth["legs_robot_per_reading"]`` as an array.
+    """
+    return legs[idx].mean(axis=(0, 1))
 
 
 def one_leg(ex, idx) -> bool:
@@ -117,7 +125,7 @@ def truth_placed(max_error: float = 0.35, only_one_leg: bool = False):
         if got is None or (only_one_leg and not one_leg(ex, got[2])):
             return got
         legs = np.asarray(ex.scan.truth["legs_robot_per_reading"])
-        return (got[0], legs[got[2]].mean(axis=(0, 1)), got[2], got[3])
+        return (got[0], true_centre(legs, got[2]), got[2], got[3])
 
     return choose
 
