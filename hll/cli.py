@@ -90,6 +90,24 @@ def add_motion_error(ap: argparse.ArgumentParser) -> None:
     )
 
 
+def add_settings(ap: argparse.ArgumentParser, loops: str) -> None:
+    """``--set SECTION.FIELD=VALUE ...`` of ``python -m hll.run`` and ``hll experiment
+    table3``: any field of :class:`hll.config.Config`, applied by
+    :func:`hll.config.with_settings` (the list is ``settings``; empty when not
+    given).  ``loops`` says in the help which loops they reach."""
+    ap.add_argument(
+        "--set",
+        dest="settings",
+        nargs="+",
+        action="extend",
+        default=[],
+        metavar="SECTION.FIELD=VALUE",
+        help="set any parameter of hll.config, e.g. follow.accel_noise=0.005 "
+        "sim.gait.speed=0.08 match.centres=off (a Python literal, or a word as a string; "
+        f"checked against the field's type; {loops})",
+    )
+
+
 def _matching_arguments(p: argparse.ArgumentParser) -> None:
     """``--centres`` and ``--paper`` of ``hll match`` and ``hll plot``."""
     from hll.config import DEFAULT

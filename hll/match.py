@@ -10,7 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hll._rng import resolve_rng
-from hll.config import DEFAULT, Config
+from hll.config import DEFAULT, Config, MatchConfig
 from hll.ndt import NDTGrid, SNDTObjective, as_points, ransac_gf
 from hll.optimize import MAX_WIDTH, METHODS, minimize
 from hll.optimize.newton import positive_definite
@@ -36,7 +36,7 @@ STATUS_MEANINGS: Dict[str, str] = {
 STATUSES = tuple(STATUS_MEANINGS)
 
 #: Values of ``MatchConfig.status``.
-STATUS_RULES = ("evidence", "converged")
+STATUS_RULES = MatchConfig.CHOICES["status"]
 
 #: Newton's box when none is given: far beyond any leg motion between two sweeps.
 _UNBOUNDED = np.array([[-10.0, 10.0], [-10.0, 10.0], [-4 * np.pi, 4 * np.pi]])
@@ -193,7 +193,7 @@ def _symmetric(
 
 
 #: Values of ``MatchConfig.centres``.
-CENTRE_MODES = ("off", "closed", "seed", "best", "fit", "symfit")
+CENTRE_MODES = MatchConfig.CHOICES["centres"]
 
 
 def _own_fit(grid: NDTGrid, points: np.ndarray) -> float:

@@ -19,7 +19,7 @@ from hll.clustering import (
     static_cluster_elimination,
     still_readings,
 )
-from hll.config import DEFAULT, Config, LegConfig
+from hll.config import DEFAULT, Config, LegConfig, MatchConfig
 from hll.legs import (
     LegPattern,
     find_leg_patterns,
@@ -95,7 +95,7 @@ def _check_scan(name: str, scan: Any) -> None:
 
 
 #: Values of ``MatchConfig.point_placement``.
-PLACEMENTS = ("axis", "compress", "circle")
+PLACEMENTS = MatchConfig.CHOICES["point_placement"]
 
 
 def leg_points(scan: Scan, segments, config: Optional[Config] = None) -> np.ndarray:

@@ -20,12 +20,14 @@ from typing import Any, Callable, List, Optional, TextIO, Tuple
 
 import numpy as np
 
-from hll.cli import add_motion_error, add_ping_ms
+from hll.cli import add_motion_error, add_ping_ms, add_settings
 from hll.config import (
     DEFAULT,
     Config,
     paper_loop,
+    settings_clash,
     with_motion_error,
+    with_settings,
     with_sweep,
     with_track_sector,
 )
@@ -73,6 +75,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_ping_ms(ap)
     add_motion_error(ap)
+    add_settings(
+        ap,
+        "on the robot and in the simulator; the options above, and on the robot its TOML's "
+        "footprint and speed limits, win over it; with --paper, setting a field the "
+        "paper's loop sets is an error",
+    )
     ap.add_argument(
         "--track-sector",
         type=float,
@@ -411,7 +419,17 @@ def main(argv: Optional[List[str]] = None) -> int:
             print(f"hll.run: --record: {exc}", file=sys.stderr)
             return 2
     try:
-        base = with_track_sector(DEFAULT, args.track_sector)
+        base = with_settings(DEFAULT, args.settings)
+    except ValueError as exc:
+        print(f"hll.run: {exc}", file=sys.stderr)
+        return 2
+    if args.paper:
+        clash = settings_clash(base, args.settings, paper_loop)
+        if clash:
+            print(f"hll.run: --paper: --set: the paper's loop sets {clash}", file=sys.stderr)
+            return 2
+    try:
+        base = with_track_sector(base, args.track_sector)
     except ValueError as exc:
         print(f"hll.run: --track-sector: {exc}", file=sys.stderr)
         return 2

@@ -24,7 +24,7 @@ from hll.chaos._checks import (
 from hll.chaos.gl import _METHODS, _coef_table, _recurse, _Toeplitz, _tree_size
 from hll.config import DEFAULT, ChaosConfig
 
-_SCHEMES = ("explicit", "sequential")
+_SCHEMES = ChaosConfig.CHOICES["scheme"]
 
 #: ``hook(hi, y, s)``: called after each leaf of the fast solver has stepped rows ``.. hi-1``.
 Hook = Callable[[int, np.ndarray, np.ndarray], None]

@@ -22,7 +22,8 @@ Every name is importable from ``hll.config``; the sub-modules group them:
 - :mod:`hll.config.experiment`: the paper's protocol (``ExperimentConfig``).
 - :mod:`hll.config.core`: ``Config``, ``DEFAULT``, ``PAPER`` (the paper's
   method, :func:`paper_config`), :func:`paper_loop` (the paper's loop and
-  method), ``with_sweep``, ``with_track_sector``, ``with_motion_error``.
+  method), ``with_sweep``, ``with_track_sector``, ``with_motion_error``,
+  ``with_settings`` (``SECTION.FIELD=VALUE`` strings: the CLIs' ``--set``).
 - :mod:`hll.hardware.config`: the robot (``RobotConfig`` and its tables),
   beside its TOML loader; it imports no GPIO library.
 """
@@ -34,7 +35,10 @@ from hll.config.core import (
     Config,
     paper_config,
     paper_loop,
+    parse_setting,
+    settings_clash,
     with_motion_error,
+    with_settings,
     with_sweep,
     with_track_sector,
 )
@@ -111,7 +115,10 @@ __all__ = [
     "paper_config",
     "speed_of_sound",
     "paper_loop",
+    "parse_setting",
+    "settings_clash",
     "with_motion_error",
+    "with_settings",
     "with_sweep",
     "with_track_sector",
 ]

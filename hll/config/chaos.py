@@ -101,6 +101,9 @@ class ChaosConfig:
         docs/tuning.md#chaosconfig-memo.
     """
 
+    #: The values each string field takes (see :class:`MatchConfig`).
+    CHOICES = {"scheme": ("explicit", "sequential")}
+
     params: tuple = (5.0, 85.0, 0.5)
     orders: tuple = (0.89, 1.10, 0.91)
     y0: tuple = (8.0, 2.0, 1.0)

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from typing import Any, Dict, FrozenSet, Optional
+import ast
+import difflib
+from dataclasses import dataclass, field, fields, is_dataclass, replace
+from typing import Any, Callable, Dict, FrozenSet, Optional, Sequence, Tuple
 
 from hll.config.chaos import ChaosConfig
 from hll.config.experiment import ExperimentConfig
@@ -21,6 +23,9 @@ __all__ = [
     "Config",
     "paper_config",
     "paper_loop",
+    "parse_setting",
+    "settings_clash",
+    "with_settings",
     "with_sweep",
     "with_track_sector",
 ]
@@ -220,3 +225,120 @@ def paper_loop(config: Config) -> Config:
     follow = replace(config.follow, **FOLLOW_BEYOND_PAPER)
     servo = replace(config.sim.servo, start_deg=-90.0, stop_deg=90.0)
     return replace(config, follow=follow, sim=replace(config.sim, servo=servo))
+
+
+def parse_setting(text: str) -> Tuple[Tuple[str, ...], Any]:
+    """``"follow.accel_noise=0.005"`` as ``(("follow", "accel_noise"), 0.005)``.
+
+    The value is a Python literal (``0.3``, ``(0.3, 0.8)``, ``None``,
+    ``True``, ``'symfit'``); anything else is taken as a string, so
+    ``match.centres=symfit`` works unquoted.
+
+    Raises
+    ------
+    ValueError
+        Without ``=``, or with an empty name or an empty part of it.
+    """
+    name, eq, raw = str(text).partition("=")
+    path = tuple(part.strip() for part in name.split("."))
+    if not eq or not all(path):
+        raise ValueError(
+            f"a setting is SECTION.FIELD=VALUE (e.g. follow.accel_noise=0.005), got {text!r}"
+        )
+    raw = raw.strip()
+    try:
+        value = ast.literal_eval(raw)
+    except (ValueError, SyntaxError, TypeError, MemoryError, RecursionError):
+        value = raw
+    return path, value
+
+
+def _coerce(where: str, old: Any, new: Any) -> Any:
+    """``new`` as the type of the field's present value ``old``, or ValueError."""
+    if old is None or new is None:
+        return new  # an optional field, or a setting that turns it off
+    if isinstance(old, bool) or isinstance(new, bool):
+        if isinstance(old, bool) and isinstance(new, bool):
+            return new
+    elif isinstance(old, float) and isinstance(new, (int, float)):
+        return float(new)
+    elif isinstance(old, int) and isinstance(new, int):
+        return new
+    elif isinstance(old, str) and isinstance(new, str):
+        return new
+    elif isinstance(old, tuple) and isinstance(new, (tuple, list)):
+        if len(old) == len(new) or not old:
+            return tuple(_coerce(where, o, n) for o, n in zip(old, new)) if old else tuple(new)
+        raise ValueError(f"{where} takes {len(old)} values, got {len(new)}")
+    raise ValueError(f"{where} is {type(old).__name__} ({old!r}); got {new!r}")
+
+
+def _set(node: Any, path: Tuple[str, ...], value: Any, done: Tuple[str, ...]) -> Any:
+    """``node`` (a dataclass) with the field at ``path`` set to ``value``."""
+    names = [f.name for f in fields(node)]
+    head, where = path[0], ".".join(done + (path[0],))
+    if head not in names:
+        near = difflib.get_close_matches(head, names, n=3)
+        hint = f"; did you mean {', '.join(near)}?" if near else f"; it has {', '.join(names)}"
+        owner = ".".join(done) or "the config"
+        raise ValueError(f"{owner} has no {head!r}{hint}")
+    old = getattr(node, head)
+    if len(path) > 1:
+        if not is_dataclass(old):
+            raise ValueError(f"{where} is a value, not a section: set {where}=VALUE")
+        return replace(node, **{head: _set(old, path[1:], value, done + (head,))})
+    if is_dataclass(old):
+        sub = ", ".join(f.name for f in fields(old))
+        raise ValueError(f"{where} is a section: set one of its fields ({sub})")
+    value = _coerce(where, old, value)
+    allowed = getattr(type(node), "CHOICES", {}).get(head)
+    if allowed is not None and value not in allowed:
+        raise ValueError(f"{where} is one of {', '.join(allowed)}; got {value!r}")
+    return replace(node, **{head: value})
+
+
+def with_settings(config: Config, settings: Sequence[str]) -> Config:
+    """``config`` with each ``SECTION.FIELD=VALUE`` of ``settings`` applied, in order.
+
+    Any field of :class:`Config`, at any depth (``follow.accel_noise=0.005``,
+    ``sim.gait.speed=0.08``, ``match.centres=symfit``); the value keeps the
+    field's type (an int for a float is fine), one of its ``CHOICES`` where
+    the section lists them (:class:`MatchConfig`), and passes the section's
+    own checks.  The command lines' ``--set`` (``hll experiment table3``,
+    ``python -m hll.run``), so that a variant of docs/tuning.md is one
+    command.
+
+    Raises
+    ------
+    ValueError
+        For a malformed setting, an unknown name (with the nearest names),
+        a value of another type, or one the section's checks refuse; the
+        message names the setting.
+    """
+    for text in settings:
+        path, value = parse_setting(text)
+        try:
+            config = _set(config, path, value, ())
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"--set {text}: {exc}") from None
+    return config
+
+
+def settings_clash(
+    config: Config, settings: Sequence[str], loop: Callable[[Config], Config]
+) -> str:
+    """The settings of ``settings`` that ``loop`` (e.g. :func:`paper_loop`) overrides, as text.
+
+    ``config`` already has ``settings`` applied; a setting clashes when the
+    loop's config no longer holds the value it set.  "" when none does.
+    """
+    derived = loop(config)
+    bad = []
+    for text in settings:
+        path, _ = parse_setting(text)
+        here, there = config, derived
+        for name in path:
+            here, there = getattr(here, name), getattr(there, name)
+        if here != there:
+            bad.append(f"{'.'.join(path)} (it sets {there!r})")
+    return ", ".join(bad)

@@ -219,6 +219,14 @@ class MatchConfig:
         ``trust_sd_phi``.
     """
 
+    #: The values each string field takes (checked where it is used, and by
+    #: :func:`hll.config.with_settings`).
+    CHOICES = {
+        "point_placement": ("axis", "compress", "circle"),
+        "centres": ("off", "closed", "seed", "best", "fit", "symfit"),
+        "status": ("evidence", "converged"),
+    }
+
     max_fev: int = 1000
     min_current: int = 3
     search_half_width: Tuple[float, float, float] = (0.25, 0.25, math.radians(45))

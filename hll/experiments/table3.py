@@ -46,12 +46,14 @@ import zlib
 from dataclasses import dataclass, replace
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
-from hll.cli import add_motion_error, add_ping_ms
+from hll.cli import add_motion_error, add_ping_ms, add_settings
 from hll.config import (
     DEFAULT,
     Config,
     paper_loop,
+    settings_clash,
     with_motion_error,
+    with_settings,
     with_sweep,
     with_track_sector,
 )
@@ -733,6 +735,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         "0: the whole sweep every time, as the paper; our loop only)",
     )
     add_motion_error(ap)
+    add_settings(
+        ap,
+        "both loops, before the paper's loop sets its own fields; with --paper, "
+        "setting one of those is an error",
+    )
     ap.add_argument(
         "--association",
         choices=ASSOCIATIONS,
@@ -765,8 +772,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         )
         cfg = with_track_sector(cfg, a.track_sector)
         cfg = with_motion_error(cfg, a.motion_error)
+        cfg = with_settings(cfg, a.settings)
     except ValueError as exc:
         return inv.fail(exc)
+    if "ours" not in a.loops:
+        clash = settings_clash(cfg, a.settings, paper_loop)
+        if clash:
+            return inv.fail(f"--set: the paper's loop sets {clash}")
     try:
         summaries = run_table3(
             a.out,
