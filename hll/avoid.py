@@ -8,8 +8,10 @@ the robot frame the robot still stands in, and the static memory's known
 places nearby) and keeps the command if the robot's footprint stays
 ``follow.robot_radius + follow.clearance`` from all of them.  Otherwise it
 takes, from a small grid of speeds and turn rates (a dynamic window), the
-clear arc that ends nearest to where the command would have ended; if none
-moves the robot, it turns in place towards the command.
+clear arc that ends nearest to where the command would have ended, among
+those that keep the person in the sonar's view (``follow.avoid_turn``): it
+waits for a second person to pass rather than turn its back on the one it
+follows.
 
 A reading is placed on the beam's axis while its echo may come from
 anywhere in the 30° cone; a sweep sees an object from every bearing whose
@@ -158,8 +160,11 @@ def safe_command(
     (float, float)
         The command itself if its arc is clear; else the clear arc of a grid
         of ``v`` in [0, max_v] and ``w`` in [-max_omega, max_omega] whose end
-        is nearest to the command's end (ties: the smaller turn); else a
-        turn in place, ``(0, w)`` (a round robot always can).
+        is nearest to the command's end (ties: the smaller turn), among those
+        that end facing within ``avoid_turn`` degrees of the command's final
+        heading (waiting, ``v = 0``, among them; a round robot always can);
+        with ``avoid_turn`` None, any heading, and if none is clear a turn in
+        place, ``(0, w)``.
     """
     c = config
     radius = c.robot_radius + c.clearance
@@ -172,9 +177,14 @@ def safe_command(
         return float(v), float(w)
     vs = np.linspace(0.0, c.max_v, 8)[1:]
     ws = np.linspace(-c.max_omega, c.max_omega, 17)
+    if c.avoid_turn is not None:  # waiting, and the command's own turn, are moves too
+        vs = np.concatenate(([0.0], vs))
+        ws = np.union1d(ws, np.clip(w, -c.max_omega, c.max_omega))
     gv, gw = (g.ravel() for g in np.meshgrid(vs, ws))
     paths = arc(gv, gw, c.move_s)
     ok = _clear(paths, near, radius)
+    if c.avoid_turn is not None:
+        ok &= np.abs(gw - w) * c.move_s <= np.radians(c.avoid_turn)
     if not np.any(ok):
         return 0.0, float(w)
     goal = arc(v, w, c.move_s)[-1]

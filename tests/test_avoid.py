@@ -52,6 +52,42 @@ def test_boxed_in_the_robot_turns_in_place():
     assert safe_command(-0.1, 0.2, ring, CFG) == (-0.1, 0.2)  # backing off is not checked
 
 
+def test_a_second_person_beside_the_robot_is_waited_for_not_turned_from():
+    """A walker 0.2 m to the right front blocks the move (concrete_wood, rep 13, exact fixes).
+
+    Without ``avoid_turn`` the nearest clear end was a 107-129° turn left, the
+    followed person then behind the sonar's 180°, and the run ended "lost".
+    """
+    walker = np.array([[0.15, -0.15], [0.15, -0.13], [0.15, -0.12], [0.13, -0.17], [0.12, -0.2]])
+    assert _clearance(0.13, 0.02, walker) < RADIUS  # the command is blocked
+    v, w = safe_command(0.13, 0.02, walker, CFG)
+    assert abs(w - 0.02) * CFG.move_s <= np.radians(CFG.avoid_turn) + 1e-9
+    assert _clearance(v, w, walker) >= RADIUS - 1e-9
+    v0, w0 = safe_command(0.13, 0.02, walker, replace(CFG, avoid_turn=None))
+    assert abs(w0 - 0.02) * CFG.move_s > np.radians(90)  # the old choice: its back to the person
+
+
+@pytest.mark.parametrize("limit", [30.0, 75.0, 120.0])
+def test_the_move_ends_within_avoid_turn_of_the_command(limit):
+    cfg = replace(CFG, avoid_turn=limit)
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        obstacles = rng.uniform([-0.2, -0.6], [0.9, 0.6], size=(int(rng.integers(1, 8)), 2))
+        v0, w0 = rng.uniform(0.05, cfg.max_v), rng.uniform(-cfg.max_omega, cfg.max_omega)
+        v, w = safe_command(v0, w0, obstacles, cfg)
+        assert abs(w - w0) * cfg.move_s <= np.radians(limit) + 1e-9
+        start = np.hypot(obstacles[:, 0], obstacles[:, 1])
+        path = arc(v, w, cfg.move_s)
+        d = np.linalg.norm(path[1:, None, :] - obstacles[None], axis=-1)
+        assert np.all(d >= np.minimum(RADIUS, start) - 1e-3)  # clear, or no nearer than it was
+
+
+@pytest.mark.parametrize("bad", [0, -5.0, 181.0, float("nan"), True, "75"])
+def test_avoid_turn_is_checked(bad):
+    with pytest.raises(ValueError, match="avoid_turn"):
+        FollowConfig(avoid_turn=bad)
+
+
 def test_standing_against_an_obstacle_it_may_leave_but_not_push_in():
     touching = np.array([[0.1, 0.0]])  # already nearer than the footprint
     v, w = safe_command(0.2, 0.0, touching, CFG)

@@ -104,6 +104,13 @@ class FollowConfig:
         and steer around what it would hit (:func:`hll.avoid.safe_command`;
         ours: the paper gives no obstacle handling).  See
         docs/tuning.md#followconfig-avoid.
+    avoid_turn : float or None
+        The avoidance's move instead of a blocked command ends facing at
+        most this many degrees off the command's final heading (which faces
+        the person), so the person stays within the sonar's 180°; waiting
+        is then one of its moves.  None: any heading (a detour round a
+        second person could turn the robot's back on the first).  Source:
+        ours; docs/tuning.md#followconfig-avoid.
     robot_radius, clearance : float
         The footprint radius (m) the avoidance keeps clear (0.12 m: the
         simulated DD-WMR's, ``SimConfig.robot.radius``; set your robot's)
@@ -220,6 +227,7 @@ class FollowConfig:
     stance_alone: bool = False
     min_gap: float = 0.3
     avoid: bool = True
+    avoid_turn: Optional[float] = 75.0
     robot_radius: float = 0.12
     clearance: float = 0.05
     person_clear: float = 0.25
@@ -234,6 +242,9 @@ class FollowConfig:
         t = self.track_sector
         if t is not None and not (isinstance(t, (int, float)) and 0 < t <= 90):
             raise ValueError(f"track_sector must be None or in (0, 90] degrees, got {t!r}")
+        a = self.avoid_turn
+        if a is not None and not (_reals((a,), 1) and 0 < a <= 180):
+            raise ValueError(f"avoid_turn must be None or in (0, 180] degrees, got {a!r}")
         h = self.hypotheses
         if isinstance(h, bool) or not isinstance(h, numbers.Integral) or h < 1:
             raise ValueError(f"hypotheses must be an integer >= 1, got {h!r}")
