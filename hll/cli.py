@@ -91,8 +91,8 @@ def add_motion_error(ap: argparse.ArgumentParser) -> None:
 
 
 def add_settings(ap: argparse.ArgumentParser, loops: str) -> None:
-    """``--set SECTION.FIELD=VALUE ...`` of ``python -m hll.run`` and ``hll experiment
-    table3``: any field of :class:`hll.config.Config`, applied by
+    """``--set SECTION.FIELD=VALUE ...`` of ``python -m hll.run``, ``hll experiment
+    table3`` and ``hll experiment matching``: any field of :class:`hll.config.Config`, applied by
     :func:`hll.config.with_settings` (the list is ``settings``; empty when not
     given).  ``loops`` says in the help which loops they reach."""
     ap.add_argument(

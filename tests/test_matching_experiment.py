@@ -91,6 +91,26 @@ def test_main_writes_the_report(tmp_path, capsys):
     assert text.strip() in capsys.readouterr().out
 
 
+def test_set_changes_the_config_every_variant_starts_from(tmp_path, monkeypatch, capsys):
+    seen = []
+
+    def spy(jobs, envs, *args, config, **kwargs):
+        seen.append(config)
+        return matching.run(envs, *args, config=config, **kwargs)
+
+    monkeypatch.setattr(matching, "run_jobs", spy)
+    argv = ["--pairs", "2", "--envs", "corridor", "--boxes", "0.05:9", "--methods", "newton",
+            "--variants", "default", "--out", str(tmp_path / "m.md")]  # fmt: skip
+    assert matching.main(argv + ["--set", "ndt.cell_size=0.05", "match.centres=off"]) == 0
+    assert seen[-1].ndt.cell_size == 0.05 and seen[-1].match.centres == "off"
+    assert "--set ndt.cell_size=0.05 match.centres=off" in (tmp_path / "m.md").read_text()
+    assert matching.main(argv) == 0
+    assert seen[-1] == matching.DEFAULT
+    capsys.readouterr()
+    assert matching.main(argv + ["--set", "ndt.cell_sise=0.05"]) == 2
+    assert "cell_size" in capsys.readouterr().err  # the nearest name is offered
+
+
 def test_axis_placement_is_the_beam_axis_and_the_pipeline_default():
     scan = leg_pair_scan([(0.45, 0.12), (0.40, -0.10)])
     segs = [(0, len(scan) - 1)]

@@ -54,7 +54,8 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from hll.config import DEFAULT, Config
+from hll.cli import add_settings
+from hll.config import DEFAULT, Config, with_settings
 from hll.experiments import command
 from hll.experiments import extraction as _extraction
 from hll.experiments.campaign import progress
@@ -747,14 +748,19 @@ def main(argv: Optional[List[str]] = None) -> int:
                     help="static triples per environment (default: --pairs)")  # fmt: skip
     ap.add_argument("--jobs", type=int, default=1,
                     help="worker processes, one environment each (default 1)")  # fmt: skip
+    add_settings(ap, "the base of every --variants and of the simulated pairs")
     command.add_report_file(ap)
     command.add_no_progress(ap)
     args = ap.parse_args(inv.argv)
     if args.jobs < 1:
         ap.error(f"--jobs must be >= 1, got {args.jobs}")
+    try:
+        cfg = with_settings(DEFAULT, args.settings)
+    except ValueError as exc:
+        return inv.fail(exc)
     t0 = time.perf_counter()
     res = run_jobs(args.jobs, args.envs, args.boxes, args.pairs, args.seed, args.methods,
-                   args.variants, args.extractions, protocols=args.protocols,
+                   args.variants, args.extractions, config=cfg, protocols=args.protocols,
                    triples=args.triples, show_progress=not args.no_progress)  # fmt: skip
     head = f"`{inv.line().strip()}` ({time.perf_counter() - t0:.0f} s)"
     rep = report(res, args.envs, args.boxes, args.methods, args.extractions, head)
