@@ -305,8 +305,8 @@ def with_settings(config: Config, settings: Sequence[str]) -> Config:
     field's type (an int for a float is fine), one of its ``CHOICES`` where
     the section lists them (:class:`MatchConfig`), and passes the section's
     own checks.  The command lines' ``--set`` (``hll experiment table3``,
-    ``python -m hll.run``), so that a variant of docs/tuning.md is one
-    command.
+    ``hll experiment matching``, ``python -m hll.run``), so that a variant
+    of docs/tuning.md or docs/matching.md is one command.
 
     Raises
     ------
