@@ -31,7 +31,7 @@ import numpy as np
 
 from hll.clustering import _within
 from hll.config import Config, FollowConfig
-from hll.tracking import to_robot
+from hll.tracking import sensor_pose, to_robot
 
 if TYPE_CHECKING:
     from hll.scan import Scan
@@ -52,7 +52,8 @@ def obstacle_points(
 ) -> np.ndarray:
     """Obstacle points (n, 2) in the robot frame of ``pose``.
 
-    The valid readings of ``scans`` (taken at ``pose``) that a reading of
+    The valid readings of ``scans`` (taken at ``pose``, from the sonar at
+    ``follow.sonar_mount`` on the robot) that a reading of
     another of the scans confirms within ``follow.confirm`` (m): a single
     false echo does not stop the robot; and, from
     ``tracker.static_map``, the centres of cells known static within
@@ -61,18 +62,22 @@ def obstacle_points(
     time).
     """
     track = tracker if tracker is not None and tracker.position is not None else None
+    sonar = sensor_pose(pose, config.follow.sonar_mount)
     pts = []
     for s in scans:
         xy = s.points()
         if track is not None and len(xy):
             ok = s.valid
-            person = to_robot(pose, track.at(s.time_of(np.flatnonzero(ok))))
+            person = to_robot(sonar, track.at(s.time_of(np.flatnonzero(ok))))
             xy = xy[~person_shadow(s.ranges[ok], s.bearings[ok], person, config)]
         pts.append(xy)
     if len(pts) > 1:
         pts = [
             _confirmed(p, pts[:i] + pts[i + 1 :], config.follow.confirm) for i, p in enumerate(pts)
         ]
+    mount = np.asarray(config.follow.sonar_mount, dtype=np.float64)
+    if mount.any():  # the readings into the robot's frame (the sonar faces ahead)
+        pts = [p + mount for p in pts]
     if track is not None:
         local = to_robot(pose, track.static_map.known_points())
         pts.append(local[np.hypot(local[:, 0], local[:, 1]) <= reach])
@@ -88,7 +93,9 @@ def _confirmed(p: np.ndarray, others, radius: float) -> np.ndarray:
 
 
 def person_shadow(ranges, bearings, person, config: Config) -> np.ndarray:
-    """Which readings (``ranges``, ``bearings``) the person at ``person`` (robot frame) may cause.
+    """Which readings (``ranges``, ``bearings``) the person at ``person`` may cause.
+
+    ``person`` is in the readings' frame (the sonar's).
 
     The sonar smears legs over the cone's width at their range: the readings
     no nearer than ``follow.person_clear`` before the person, within the

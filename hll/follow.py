@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Callable, Optional, Tuple
 import numpy as np
 
 from hll.config import Config, FollowConfig
-from hll.tracking import PersonTracker, leg_velocity, to_robot, to_world
+from hll.tracking import PersonTracker, leg_velocity, sensor_pose, to_robot, to_world
 
 if TYPE_CHECKING:
     from hll.platform import Platform
@@ -46,11 +46,13 @@ def follow_command(
     ``person_now`` (where the person is at the start of the move, robot
     frame), a move of ``move_s`` never brings the robot nearer to that
     spot than ``min_gap``: a person who stops (at a door, a corner) is not
-    run into.
+    run into.  ``distance`` is kept from the sonar (``sonar_mount``), where
+    the legs are seen from; the bearing and ``min_gap`` are the robot's.
     """
     tx, ty = float(target_robot[0]), float(target_robot[1])
-    rho, bearing = np.hypot(tx, ty), np.arctan2(ty, tx)
     c = config
+    mx, my = c.sonar_mount
+    rho, bearing = np.hypot(tx - mx, ty - my), np.arctan2(ty, tx)
     v = c.k_v * (rho - c.distance) * max(0.0, np.cos(bearing))
     if person_now is not None:
         room = float(np.hypot(*np.asarray(person_now, dtype=np.float64)[:2])) - c.min_gap
@@ -78,8 +80,8 @@ def follow_track(
     the pair), and keeps :attr:`~FollowConfig.min_gap` to where they are
     now (``clock()`` again).  After a cycle without a fix (``found`` False)
     the aim is pushed out by :func:`search_aim`, and so is where they are
-    now unless the track puts them nearer than ``config.far_range``: a
-    person the sonar should see well there and did not recognise (too
+    now unless the track puts them nearer than ``config.far_range`` to the
+    sonar: a person the sonar should see well there and did not recognise (too
     close, legs merged into one blob) has not walked out of range, and the
     robot must not drive into them.
     """
@@ -90,7 +92,7 @@ def follow_track(
     aim = to_robot(pose, tracker.at(t_aim))
     if not found:
         aim = search_aim(aim, config.search_range)
-        if np.hypot(*now_robot) >= config.far_range:
+        if np.hypot(*(now_robot - np.asarray(config.sonar_mount))) >= config.far_range:
             now_robot = search_aim(now_robot, config.search_range)
     return follow_command(aim, config, person_now=now_robot)
 
@@ -119,12 +121,14 @@ def scan_sector(
     """The sector of the next sweep: ``(centre_deg, half_deg)``, or None for all of it.
 
     With ``config.follow.track_sector`` set and a person tracked, the
-    sector is centred on the bearing (robot frame) where the track predicts
-    them now.  While the person is unseen (searching) the whole span is
-    swept: they may have turned away from the predicted bearing.
+    sector is centred on the bearing (the sonar's frame,
+    ``follow.sonar_mount``) where the track predicts them now.  While the
+    person is unseen (searching) the whole span is swept: they may have
+    turned away from the predicted bearing.
     """
     half = config.follow.track_sector
     if half is None or tracker.position is None or tracker.misses:
         return None
-    p = to_robot(platform.pose(), tracker.at(platform.now()))
+    sonar = sensor_pose(platform.pose(), config.follow.sonar_mount)
+    p = to_robot(sonar, tracker.at(platform.now()))
     return (float(np.degrees(np.arctan2(p[1], p[0]))), float(half))

@@ -46,6 +46,7 @@ from hll.tracking import (
     fix_sigma,
     leg_position,
     pattern_position,
+    sensor_pose,
     to_robot,
     track_scans,
     z_velocity,
@@ -89,7 +90,13 @@ class Terminated(Exception):
 
 @dataclass
 class CycleRecord:
-    """What one cycle saw, estimated and did (all SI, world frame unless said)."""
+    """What one cycle saw, estimated and did (all SI, world frame unless said).
+
+    ``pose`` is the robot's (its rotation centre); ``legs_robot`` and
+    ``near_robot`` are in the frame of the scans, the sonar's
+    (:func:`hll.tracking.sensor_pose`; the robot's own with the default
+    ``FollowConfig.sonar_mount``).
+    """
 
     cycle: int
     time: float
@@ -127,9 +134,12 @@ class CycleView:
     record : CycleRecord
         The cycle's record (as recorded).
     ref, cur : Scan
-        The reference and current sweeps (robot frame).
+        The reference and current sweeps (the sonar's frame).
     er, ec : LegExtraction
         Their extractions (clusters, SCE's verdicts, leg patterns).
+    mount : (float, float)
+        Where the sonar stands on the robot (``FollowConfig.sonar_mount``):
+        the sonar's frame is the robot's moved by it.
     """
 
     record: CycleRecord
@@ -137,6 +147,7 @@ class CycleView:
     cur: Scan
     er: LegExtraction
     ec: LegExtraction
+    mount: Tuple[float, float] = (0.0, 0.0)
 
     @property
     def pose(self) -> List[float]:
@@ -361,7 +372,10 @@ def run_loop(
     result = RunResult()
     rec = None
     if record:
-        rec = Recorder(record, {"platform": describe(platform), "method": method, "seed": seed})
+        meta = {"platform": describe(platform), "method": method, "seed": seed}
+        if any(cfg.follow.sonar_mount):
+            meta["sonar_mount"] = list(cfg.follow.sonar_mount)
+        rec = Recorder(record, meta)
     t_start = None
     try:
         with motors_safe(platform):
@@ -384,8 +398,9 @@ def run_loop(
                 t_now = cur.timestamp
                 t_start = ref.timestamp if t_start is None else t_start
                 pose = platform.pose()
+                sonar = sensor_pose(pose, cfg.follow.sonar_mount)  # the scans' frame
                 # where the legs should be mid-pair
-                near, gate = expected_legs(tracker, pose, 0.5 * (ref.timestamp + t_now), cfg)
+                near, gate = expected_legs(tracker, sonar, 0.5 * (ref.timestamp + t_now), cfg)
                 loc, er, ec, t_ex, t_m = estimate_cycle(
                     ref,
                     cur,
@@ -396,13 +411,13 @@ def run_loop(
                     rng=rng,
                     gate=gate,
                 )
-                fixes = fix_source(tracker, pose, (er, ec), cfg)
-                vel_z = z_velocity(loc, er, ec, pose, cfg) if velocity_source == "z" else None
+                fixes = fix_source(tracker, sonar, (er, ec), cfg)
+                vel_z = z_velocity(loc, er, ec, sonar, cfg) if velocity_source == "z" else None
                 if vel_z is not None and tracker.position is not None and ec.target is not None:
                     tracker.update(ec.scan.time_of(ec.target.indices), None, vel_z)
                 if not fixes:
                     tracker.miss(t_now)
-                legs_robot = None if not fixes else to_robot(pose, fixes[-1][1]).tolist()
+                legs_robot = None if not fixes else to_robot(sonar, fixes[-1][1]).tolist()
                 truth = platform.person_truth()
                 # aim at the middle of the next reference sweep: in range through the pair
                 lead = 0.5 * sweep_period(ref, cur)
@@ -439,7 +454,7 @@ def run_loop(
                 if rec is not None:
                     rec.write(r, ref, cur)
                 if observer is not None:
-                    observer(CycleView(r, ref, cur, er, ec))
+                    observer(CycleView(r, ref, cur, er, ec, cfg.follow.sonar_mount))
                 if truth is not None:
                     result.truth_path.append(truth.tolist())
                 log(cycle_line(r, cycles))

@@ -149,7 +149,8 @@ def robot_follow(base: Config, robot: Any) -> Config:
 
     ``robot`` is a :class:`hll.hardware.RobotConfig` or None (its defaults):
     ``[drive] footprint_radius_m`` becomes ``FollowConfig.robot_radius``,
-    the radius the obstacle avoidance keeps clear, and the follower's speed
+    the radius the obstacle avoidance keeps clear, ``sonar_x_m`` and
+    ``sonar_y_m`` become ``FollowConfig.sonar_mount``, and the follower's speed
     limits (``max_v``, ``max_omega``) go no higher than the drive's
     (``max_linear_m_s``, ``max_angular_rad_s``): the drive would clip a
     faster command, and the avoidance would check a move the robot does not
@@ -164,6 +165,7 @@ def robot_follow(base: Config, robot: Any) -> Config:
         follow=replace(
             f,
             robot_radius=drive.footprint_radius_m,
+            sonar_mount=(drive.sonar_x_m, drive.sonar_y_m),
             max_v=min(f.max_v, drive.max_linear_m_s),
             max_omega=min(f.max_omega, drive.max_angular_rad_s),
         ),

@@ -14,6 +14,10 @@ clusters away from the track), and once the track has walked
 known static is a ``"standing"`` fix.  While unseen the gate widens to
 ``follow.search_gate`` for leg patterns; the track is lost only after
 ``follow.search_s`` without a fix.
+
+The ``pose`` these functions take is the sonar's (:func:`sensor_pose`), so
+"robot frame" here is the frame of the scans; it is the robot's own when
+the sonar turns on the rotation centre (``follow.sonar_mount`` (0, 0)).
 """
 
 from __future__ import annotations
@@ -45,6 +49,21 @@ def to_world(pose, xy) -> np.ndarray:
     c, s = np.cos(th), np.sin(th)
     p = np.asarray(xy, dtype=np.float64)
     return np.stack((x + c * p[..., 0] - s * p[..., 1], y + s * p[..., 0] + c * p[..., 1]), -1)
+
+
+def sensor_pose(pose, mount):
+    """The sonar's pose (x, y, heading) on a robot at ``pose`` with the sonar at ``mount``.
+
+    ``mount`` (m) is the sonar's axis ahead of the robot's rotation centre
+    and to its left (``FollowConfig.sonar_mount``); the sonar faces the
+    robot's heading.  Scans are in the frame of this pose, moves in the
+    robot's.  ``pose`` itself when ``mount`` is (0, 0).
+    """
+    dx, dy = float(mount[0]), float(mount[1])
+    if dx == 0.0 and dy == 0.0:
+        return pose
+    x, y = to_world(pose, (dx, dy))
+    return (float(x), float(y), float(pose[2]))
 
 
 def to_robot(pose, xy) -> np.ndarray:

@@ -274,6 +274,23 @@ def test_follow_oracle_feeds_the_loop_the_truth(capsys):
     assert follow_oracle.main(["--noise", "-1"]) == 2
 
 
+def test_follow_oracle_set_reaches_every_run(monkeypatch, capsys):
+    from hll.experiments import follow_oracle
+
+    seen = []
+
+    def spy(env, seed, cycles, noise, config):
+        seen.append(config)
+        return dict(env=env, seed=seed, noise=noise, cycles=1, completed=True, on_person=1.0)
+
+    monkeypatch.setattr(follow_oracle, "run_one", spy)
+    argv = ["--envs", ENV, "--seeds", "1", "--cycles", "1", "--noise", "0.05"]
+    assert follow_oracle.main(argv + ["--set", "follow.distance=0.25"]) == 0
+    assert len(seen) == 2 and all(c.follow.distance == 0.25 for c in seen)
+    assert follow_oracle.main(argv + ["--set", "follow.distanse=0.25"]) == 2
+    assert "distance" in capsys.readouterr().err
+
+
 def test_truth_choice_takes_the_candidate_nearest_the_truth_or_none():
     """The association ceiling's referee: of the loop's own candidates, the one on the person."""
     from types import SimpleNamespace

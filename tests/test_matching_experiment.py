@@ -103,9 +103,13 @@ def test_set_changes_the_config_every_variant_starts_from(tmp_path, monkeypatch,
             "--variants", "default", "--out", str(tmp_path / "m.md")]  # fmt: skip
     assert matching.main(argv + ["--set", "ndt.cell_size=0.05", "match.centres=off"]) == 0
     assert seen[-1].ndt.cell_size == 0.05 and seen[-1].match.centres == "off"
-    assert "--set ndt.cell_size=0.05 match.centres=off" in (tmp_path / "m.md").read_text()
+    text = (tmp_path / "m.md").read_text()
+    assert "--set ndt.cell_size=0.05 match.centres=off" in text
+    # the tables say what they ran with, not "Defaults"
+    assert "### Defaults with ndt.cell_size=0.05, match.centres=off, per environment" in text
     assert matching.main(argv) == 0
     assert seen[-1] == matching.DEFAULT
+    assert "### Defaults, per environment" in (tmp_path / "m.md").read_text()
     capsys.readouterr()
     assert matching.main(argv + ["--set", "ndt.cell_sise=0.05"]) == 2
     assert "cell_size" in capsys.readouterr().err  # the nearest name is offered

@@ -79,6 +79,8 @@ def test_parse_setting():
         ("follow.p_detect=(2, 0.5)", "p_detect must be two probabilities"),  # the section's check
         ("match.centres=bogus", "match.centres is one of off, closed"),
         ("chaos.scheme=implicit", "chaos.scheme is one of explicit, sequential"),
+        ("experiment.table3_method=pso", "experiment.table3_method is one of newton, dnlgsa"),
+        ("follow.sonar_mount=(2, 0)", "sonar_mount must be two offsets"),
     ],
 )
 def test_a_bad_setting_is_a_clear_error(text, says):
@@ -96,6 +98,9 @@ def test_the_choices_are_the_ones_the_code_checks():
     assert STATUS_RULES is MatchConfig.CHOICES["status"]
     assert PLACEMENTS is MatchConfig.CHOICES["point_placement"]
     assert _SCHEMES == DEFAULT.chaos.CHOICES["scheme"]
+    from hll.optimize import METHODS
+
+    assert METHODS is DEFAULT.optimize.METHODS is DEFAULT.experiment.CHOICES["table3_method"]
     for name, allowed in MatchConfig.CHOICES.items():
         assert getattr(DEFAULT.match, name) in allowed
         for value in allowed:

@@ -462,6 +462,47 @@ def test_export_mcap_equals_the_live_file_of_the_same_run(tmp_path):
     assert sum(t == "/log" for t, _, _ in msgs_exp) == 3
 
 
+def test_a_mounted_sonar_is_placed_on_the_robot_live_and_exported(tmp_path):
+    """``base_link → sonar`` carries ``FollowConfig.sonar_mount``, live and from a recording."""
+    pytest.importorskip("foxglove")
+    pytest.importorskip("mcap")
+    from dataclasses import replace
+
+    from hll.config import DEFAULT
+    from hll.sim import Simulator
+    from hll.viz.export import export_recording
+    from hll.viz.publisher import VizPublisher
+
+    mount = (0.08, -0.02)
+    robot = replace(DEFAULT.sim.robot, sonar_mount=mount)
+    cfg = replace(
+        DEFAULT,
+        sim=replace(DEFAULT.sim, robot=robot),
+        follow=replace(DEFAULT.follow, sonar_mount=mount),
+    )
+    rec_dir, live, exported = tmp_path / "rec", tmp_path / "live.mcap", tmp_path / "exp.mcap"
+    platform = SimPlatform(Simulator("corridor", seed=0, config=cfg.sim))
+    with VizPublisher(mcap=str(live), offset=100.0) as pub:
+        run_loop(platform, cycles=2, config=cfg, record=str(rec_dir), observer=pub, log=pub.log)
+    export_recording(str(rec_dir), str(exported), offset=100.0)
+    for path in (live, exported):
+        channels, messages = _read_mcap(path)
+        schema = channels["/tf"][2]
+        tfs = _field_numbers(schema, "FrameTransforms")["transforms"]
+        tf = _field_numbers(schema, "FrameTransform")
+        vec = _field_numbers(schema, "Vector3")
+        seen = []
+        for topic, _, data in messages:
+            if topic != "/tf":
+                continue
+            for raw in _fields(data)[tfs]:
+                f = _fields(raw)
+                if f[tf["child_frame_id"]] == [b"sonar"]:
+                    t = _fields(f[tf["translation"]][0])
+                    seen.append(tuple(_double(t[vec[k]][0]) if vec[k] in t else 0.0 for k in "xy"))
+        assert seen and all(np.allclose(s, mount) for s in seen), (path.name, seen)
+
+
 def test_hll_export_mcap_command(tmp_path, capsys):
     pytest.importorskip("foxglove")
     pytest.importorskip("mcap")

@@ -191,6 +191,8 @@ FOLLOW_KEPT_IN_PAPER_LOOP: FrozenSet[str] = frozenset(
         "robot_radius", "clearance", "person_clear", "confirm", "avoid_turn",
         # one sector for both sweeps of a pair: inert with track_sector None (whole sweeps)
         "pair_sector",
+        # where the sonar stands on the robot: the robot's geometry, not a method
+        "sonar_mount",
     }
 )  # fmt: skip
 """The :class:`FollowConfig` fields :func:`paper_loop` leaves as they are, and why (see source)."""

@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Tuple
 
+from hll.config.optimizers import OptimizerConfig
+
 __all__ = ["ExperimentConfig"]
 
 
@@ -56,8 +58,12 @@ class ExperimentConfig:
         21 min of simulated time, enough for the paper's 11-22 m paths at
         the simulated person's 0.055 m/s).
     table3_method : str
-        Matcher of the Table III runs (the paper's HLL-CMHS-sNDT).
+        Matcher of the Table III runs (the paper's HLL-CMHS-sNDT); one of
+        ``OptimizerConfig.METHODS``.
     """
+
+    #: The values each string field takes (see :class:`hll.config.MatchConfig`).
+    CHOICES = {"table3_method": OptimizerConfig.METHODS}
 
     envs: Tuple[str, ...] = ("corridor", "room", "concrete_wood", "stone_glass")
     errors_m: Tuple[float, ...] = (0.05, 0.10, 0.15, 0.20, 0.25)

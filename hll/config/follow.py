@@ -115,6 +115,17 @@ class FollowConfig:
         The footprint radius (m) the avoidance keeps clear (0.12 m: the
         simulated DD-WMR's, ``SimConfig.robot.radius``; set your robot's)
         and the margin (m) beyond it.
+    sonar_mount : (float, float)
+        Where the sonar's axis (the servo's turning axis) stands on the
+        robot (m): ahead of the rotation centre (the midpoint of the
+        wheels) and to the left.  The scans are taken from there, and
+        ``distance`` and ``far_range`` are kept from there; the pose, the
+        bearing the robot turns to, ``min_gap``, the footprint and the moves
+        are the rotation centre's.  (0, 0): the sonar turns on the rotation
+        centre.  Set your robot's (``[drive] sonar_x_m``, ``sonar_y_m`` of
+        its config, via :func:`hll.run.robot_follow`); the simulated robot's is
+        ``SimConfig.robot.sonar_mount``.  Source: ours (the paper does not
+        say); docs/tuning.md#followconfig-sonar_mount.
     person_clear : float
         The person's shadow for the avoidance (:func:`hll.avoid.person_shadow`):
         readings no nearer than this (m) before where the track puts the
@@ -230,6 +241,7 @@ class FollowConfig:
     avoid_turn: Optional[float] = 75.0
     robot_radius: float = 0.12
     clearance: float = 0.05
+    sonar_mount: Tuple[float, float] = (0.0, 0.0)
     person_clear: float = 0.25
     confirm: float = 0.1
     search_range: float = 1.2
@@ -245,6 +257,9 @@ class FollowConfig:
         a = self.avoid_turn
         if a is not None and not (_reals((a,), 1) and 0 < a <= 180):
             raise ValueError(f"avoid_turn must be None or in (0, 180] degrees, got {a!r}")
+        m = self.sonar_mount
+        if not _reals(m, 2) or not all(abs(q) < 1.0 for q in m):
+            raise ValueError(f"sonar_mount must be two offsets (m) under 1 m, got {m!r}")
         h = self.hypotheses
         if isinstance(h, bool) or not isinstance(h, numbers.Integral) or h < 1:
             raise ValueError(f"hypotheses must be an integer >= 1, got {h!r}")

@@ -228,6 +228,10 @@ class EPSOConfig:
 class OptimizerConfig:
     """Parameters of every optimizer of ``hll.optimize``."""
 
+    #: The optimizers' registry names (``hll.optimize.METHODS``), in the
+    #: paper's Table II order (Newton = HLL-sNDT).
+    METHODS = ("newton", "dnlgsa", "cednlgsa", "gwo", "cobide", "dfsabc_elite", "irdpso", "epso")
+
     convergence: ConvergenceConfig = field(default_factory=ConvergenceConfig)
     dnlgsa: DNLGSAConfig = field(default_factory=DNLGSAConfig)
     gwo: GWOConfig = field(default_factory=GWOConfig)

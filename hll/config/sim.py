@@ -261,11 +261,21 @@ class RobotSimConfig:
         0 (the drive does what it is told, the true pose) so that every
         figure measured before stays; the paper gives no drive errors.
         See docs/tuning.md#robotsimconfig-motion_error.
+    sonar_mount : (float, float)
+        Where the sonar's axis (the servo's turning axis) stands on the
+        simulated robot (m): ahead of its rotation centre (the midpoint of
+        the wheels) and to the left.  The readings are taken from there;
+        the pose, the footprint and the drive's arcs are the rotation
+        centre's.  The loop is told its robot's mount by
+        ``FollowConfig.sonar_mount``.  Source: ours; (0, 0), the sonar
+        turning on the rotation centre, as every figure measured before.
+        See docs/tuning.md#followconfig-sonar_mount.
     """
 
     radius: float = 0.12
     substep_s: float = 0.02
     motion_error: float = 0.0
+    sonar_mount: Tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass(frozen=True)

@@ -48,7 +48,7 @@ def body_motion(ref_truth, cur_truth) -> np.ndarray:
     out = []
     for tr in (ref_truth, cur_truth):
         x, y, th = tr["person_pose"]
-        rx, ry, rth = tr["robot_pose"]
+        rx, ry, rth = tr.get("sensor_pose", tr["robot_pose"])
         c, s = np.cos(rth), np.sin(rth)
         out.append(
             (np.array([c * (x - rx) + s * (y - ry), -s * (x - rx) + c * (y - ry)]), th - rth)

@@ -26,7 +26,8 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from hll.config import DEFAULT, Config
+from hll.cli import add_settings
+from hll.config import DEFAULT, Config, with_settings
 from hll.experiments import command
 from hll.experiments.campaign import execute
 from hll.experiments.command import ENVS
@@ -188,14 +189,19 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--cycles", type=int, default=60)
     command.add_envs(ap, choices=ENVS)
     command.add_jobs(ap)
+    add_settings(ap, "the loop and the simulator of every run")
     a = ap.parse_args(inv.argv)
     if a.seeds < 1 or a.cycles < 1 or any(n < 0 for n in a.noise):
         return inv.fail("--seeds, --cycles >= 1 and --noise >= 0", "follow_oracle")
+    try:
+        cfg = with_settings(DEFAULT, a.settings)
+    except ValueError as exc:
+        return inv.fail(exc)
     runs = list(itertools.product([None, *a.noise], a.envs, range(a.seeds)))
 
     def one(run):
         noise, env, seed = run
-        return run_one(env, seed, a.cycles, noise, DEFAULT)
+        return run_one(env, seed, a.cycles, noise, cfg)
 
     rows = list(execute(one, runs, jobs=a.jobs))
     print(report(rows, a.cycles))

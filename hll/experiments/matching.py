@@ -111,7 +111,7 @@ def _legs_fit(sim, legs_robot: np.ndarray) -> bool:
     b = np.arctan2(legs_robot[:, 1], legs_robot[:, 0])
     if np.any(d < LEG_RANGE[0]) or np.any(d > LEG_RANGE[1]) or np.any(np.abs(b) > LEG_BEARING):
         return False
-    x, y, th = sim.robot_pose
+    x, y, th = sim.sensor_pose
     w = legs_robot @ _rot(th).T + (x, y)
     rad = float(sim.person.leg_radius)
     return all(sim.world.clearance(float(p[0]), float(p[1])) > rad + 0.01 for p in w)
@@ -157,7 +157,8 @@ def make_pairs(
         legs = sim.legs_world()
         if legs is None:
             raise ValueError(f"make_pairs: world {sim.world.name!r} has no person to displace")
-        ref_legs = (legs - sim.robot_pose[:2]) @ _rot(sim.robot_pose[2])
+        at = sim.sensor_pose
+        ref_legs = (legs - at[:2]) @ _rot(at[2])
         if not _legs_fit(sim, ref_legs):
             sim.follow_person()
             continue
@@ -624,18 +625,19 @@ def pooled(res: Dict[Tuple[str, Tuple[float, float]], Dict[Tuple[str, str], np.n
     return summarise(e)
 
 
-def report(results, envs, boxes, methods, extractions, header: str) -> str:
+def report(results, envs, boxes, methods, extractions, header: str, base: str = "Defaults") -> str:
     """The Markdown report: per-environment tables of ``default``, then the variants.
 
     Static-protocol results (key :data:`STATIC`) get their own tables: per
-    environment for ``default``, pooled for every variant.
+    environment for ``default``, pooled for every variant.  ``base`` names
+    the ``default`` variant's config in the headings (``--set`` changes it).
     """
     lines = [header, ""]
     first: Dict = next(iter(results.values()), {})
     moving = any(b != STATIC for _, b in first)
     static = any(b == STATIC for _, b in first)
     if "default" in results and moving:
-        lines += ["### Defaults, per environment", "", HEADER]
+        lines += [f"### {base}, per environment", "", HEADER]
         for env in envs:
             for box in boxes:
                 lines += table_rows(env, box, results["default"][(env, box)])
@@ -658,7 +660,11 @@ def report(results, envs, boxes, methods, extractions, header: str) -> str:
         lines.append("")
     if static:
         if "default" in results:
-            lines += ["### Static protocol (z = 0), defaults, per environment", "", HEADER]
+            lines += [
+                f"### Static protocol (z = 0), {base[:1].lower() + base[1:]}, per environment",
+                "",
+                HEADER,
+            ]
             for env in envs:
                 lines += table_rows(env, STATIC, results["default"][(env, STATIC)])
             lines.append("")
@@ -763,7 +769,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                    args.variants, args.extractions, config=cfg, protocols=args.protocols,
                    triples=args.triples, show_progress=not args.no_progress)  # fmt: skip
     head = f"`{inv.line().strip()}` ({time.perf_counter() - t0:.0f} s)"
-    rep = report(res, args.envs, args.boxes, args.methods, args.extractions, head)
+    base = "Defaults" if not args.settings else "Defaults with " + ", ".join(args.settings)
+    rep = report(res, args.envs, args.boxes, args.methods, args.extractions, head, base)
     command.print_report(rep, args.out)
     return 0
 

@@ -333,11 +333,21 @@ class DriveConfig:
         typical small two-wheel chassis.  Measure yours.  In (0, 2] m: a
         robot that this software can follow with fits in that.
     footprint_radius_m : float
-        Radius (m) of the smallest circle round the sonar's axis that holds
-        the whole robot: the follow loop's obstacle avoidance
-        (``FollowConfig.robot_radius``, :mod:`hll.avoid`) keeps it 5 cm from
-        what the sonar saw.  0.12 m is the simulated robot's.  Measure
-        yours (a chassis corner counts).  In (0, 1] m.
+        Radius (m) of the smallest circle round the rotation centre (the
+        midpoint between the wheels) that holds the whole robot: the follow
+        loop's obstacle avoidance (``FollowConfig.robot_radius``,
+        :mod:`hll.avoid`) keeps it 5 cm from what the sonar saw.  0.12 m is
+        the simulated robot's.  Measure yours (a chassis corner counts).
+        In (0, 1] m.
+    sonar_x_m, sonar_y_m : float
+        Where the servo's turning axis (the sonar's) stands (m): ahead of
+        the rotation centre and to its left
+        (``FollowConfig.sonar_mount``).  The scans are taken from there and
+        the moves turn about the rotation centre; a sonar 8 cm ahead of the
+        wheels that the loop takes for one on them places every reading
+        8 cm short along the heading, and a standing person seems to move
+        as the robot turns.  0: on the rotation centre,
+        as the simulated robot's.  Measure yours.  In [-0.5, 0.5] m.
     max_wheel_speed_m_s : float
         Wheel speed at full duty (m/s): a 6 V TT gear motor (about 200 rpm
         loaded) on a 65 mm wheel is about 0.6 m/s; 0.5 m/s is safe to start
@@ -367,6 +377,8 @@ class DriveConfig:
     invert_right: bool = False
     wheel_base_m: float = 0.15
     footprint_radius_m: float = 0.12
+    sonar_x_m: float = 0.0
+    sonar_y_m: float = 0.0
     max_wheel_speed_m_s: float = 0.5
     max_linear_m_s: float = 0.35
     max_angular_rad_s: float = 1.5
@@ -399,6 +411,8 @@ class DriveConfig:
             ("max_angular_rad_s", 10.0, "rad/s"),
         ):
             _check_range(name, getattr(self, name), 0.0, hi, lo_open=True, unit=unit)
+        for name in ("sonar_x_m", "sonar_y_m"):
+            _check_range(name, getattr(self, name), -0.5, 0.5, unit="m")
         _check_range("timeout_s", self.timeout_s, 0.0, 10.0, unit="s")
 
     def pins(self) -> Dict[str, int]:

@@ -44,7 +44,7 @@ from hll.optimize._common import (
 from hll.optimize.newton import minimize_newton
 from hll.optimize.result import MESSAGES, OptimizeResult, Status
 
-METHODS = ("newton", "dnlgsa", "cednlgsa", "gwo", "cobide", "dfsabc_elite", "irdpso", "epso")
+METHODS = OptimizerConfig.METHODS
 """Registry names, in the paper's Table II order (Newton = HLL-sNDT)."""
 
 #: A population method's runner: minimises until the Objective raises.

@@ -65,6 +65,7 @@ def render(sim, scan: Optional[Scan], path: PathLike, *, title: Optional[str] = 
     truth = (scan.truth or {}) if scan is not None else {}
     t = truth.get("actor_time", sim.time - sim._held)  # the actors' clock (held sweeps)
     pose = np.asarray(truth.get("robot_pose", sim.robot_pose), dtype=float)
+    sonar = np.asarray(truth.get("sensor_pose", sim.sensor_pose), dtype=float)
     fig = plt.figure(figsize=(15, 5.2))
     axes = [fig.add_subplot(1, 3, i + 1) for i in range(3)]
 
@@ -97,7 +98,14 @@ def render(sim, scan: Optional[Scan], path: PathLike, *, title: Optional[str] = 
         tri = tri @ np.array([[c, s], [-s, c]]) + [x, y]
         ax.add_patch(Polygon(tri, color="#1f77b4", alpha=0.8))
         ax.add_patch(
-            Circle((x, y), sim.config.sonar.max_range, fc="none", ec="#1f77b4", ls="--", lw=0.6)
+            Circle(
+                (sonar[0], sonar[1]),
+                sim.config.sonar.max_range,
+                fc="none",
+                ec="#1f77b4",
+                ls="--",
+                lw=0.6,
+            )
         )
 
     ax = axes[0]
@@ -121,11 +129,11 @@ def render(sim, scan: Optional[Scan], path: PathLike, *, title: Optional[str] = 
     draw_robot(ax)
     if scan is not None:
         labels: List[Optional[str]] = truth.get("labels", [None] * len(scan))
-        c, s = math.cos(pose[2]), math.sin(pose[2])
+        c, s = math.cos(sonar[2]), math.sin(sonar[2])
         ok = scan.valid
         xr = scan.ranges * np.cos(scan.bearings)
         yr = scan.ranges * np.sin(scan.bearings)
-        xw, yw = pose[0] + c * xr - s * yr, pose[1] + s * xr + c * yr
+        xw, yw = sonar[0] + c * xr - s * yr, sonar[1] + s * xr + c * yr
         for lab, col in LABEL_COLOURS.items():
             m = ok & np.array([q == lab for q in labels])
             if m.any():
@@ -140,8 +148,9 @@ def render(sim, scan: Optional[Scan], path: PathLike, *, title: Optional[str] = 
         h = math.radians(sim.config.sonar.half_angle_deg)
         rr = sim.config.sonar.max_range
         for e in (-h, h):
-            a = pose[2] + scan.bearings[k] + e
-            ax.plot([pose[0], pose[0] + rr * math.cos(a)], [pose[1], pose[1] + rr * math.sin(a)],
+            a = sonar[2] + scan.bearings[k] + e
+            sx, sy = sonar[0], sonar[1]
+            ax.plot([sx, sx + rr * math.cos(a)], [sy, sy + rr * math.sin(a)],
                     "-", color="#1f77b4", lw=0.5)  # fmt: skip
         ax.legend(fontsize=7, loc="upper left")
     ax.set_aspect("equal")

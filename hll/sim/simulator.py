@@ -49,6 +49,7 @@ from hll.sim.actors import Mover, Walker, leg_pose, leg_poses
 from hll.sim.environments import environment
 from hll.sim.sonar import cone_hits_circles, cone_hits_segments
 from hll.sim.world import World
+from hll.tracking import sensor_pose
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -78,6 +79,9 @@ def _check_config(cfg: SimConfig) -> None:
         raise ValueError("servo: times must be >= 0 (ping_cycle_s > 0)")
     if cfg.robot.radius <= 0 or cfg.robot.substep_s <= 0:
         raise ValueError("robot: radius and substep_s must be > 0")
+    m = cfg.robot.sonar_mount
+    if len(m) != 2 or not all(math.isfinite(q) and abs(q) < 1.0 for q in m):
+        raise ValueError(f"robot: sonar_mount must be two offsets (m) under 1 m, got {m!r}")
     if not 0 <= cfg.robot.motion_error < 1:
         raise ValueError(f"robot: motion_error must be in [0, 1), got {cfg.robot.motion_error!r}")
 
@@ -218,6 +222,19 @@ class Simulator:
         """Robot pose (x [m], y [m], heading [rad]) in the world frame."""
         return (float(self._pose[0]), float(self._pose[1]), float(self._pose[2]))
 
+    @property
+    def sensor_pose(self) -> Tuple[float, float, float]:
+        """The sonar's pose (world): :attr:`robot_pose` moved by ``robot.sonar_mount``.
+
+        The sweeps' readings and their truth's robot-frame positions are
+        in this frame.
+        """
+        return tuple(float(q) for q in self._sensor())  # type: ignore[return-value]
+
+    def _sensor(self) -> np.ndarray:
+        m = self.config.robot.sonar_mount
+        return np.asarray(sensor_pose(self._pose, m), dtype=float)
+
     def set_robot_pose(self, x: float, y: float, heading: float) -> None:
         """Put the robot at (x, y) facing ``heading`` (rad); see :meth:`collides`."""
         p = np.array([x, y, heading], dtype=float)
@@ -317,9 +334,10 @@ class Simulator:
         r = float(self.person.leg_radius)
         for _ in range(max(1, int(round(max_duration / 0.1)))):
             legs = self._person_legs(self.time - self._held)
-            d = legs.mean(axis=0) - self._pose[:2]
-            err = float(_wrap(math.atan2(d[1], d[0]) - self._pose[2]))
-            near = float(np.hypot(*(legs - self._pose[:2]).T).min()) - r
+            at = self._sensor()
+            d = legs.mean(axis=0) - at[:2]
+            err = float(_wrap(math.atan2(d[1], d[0]) - at[2]))
+            near = float(np.hypot(*(legs - at[:2]).T).min()) - r
             if abs(near - distance) < tol and abs(err) < math.radians(3.0):
                 break
             v = float(np.clip(1.5 * (near - distance) * max(math.cos(err), 0.0), -v_max, v_max))
@@ -425,7 +443,7 @@ class Simulator:
             raise ValueError("no target person to displace")
         q = np.array([dx, dy, dphi], dtype=float)
         if centre is None:
-            legs = _rot_into(self._person_legs(self.time - self._held), self._pose)
+            legs = _rot_into(self._person_legs(self.time - self._held), self._sensor())
             p = legs.mean(axis=0)
         else:
             p = np.asarray(centre, dtype=float).reshape(2)
@@ -435,10 +453,11 @@ class Simulator:
         ca, sa = math.cos(dphi), math.sin(dphi)
         r_a = np.array([[ca, -sa], [sa, ca]])
         t_robot = p + q[:2] - r_a @ p
-        ch, sh = math.cos(self._pose[2]), math.sin(self._pose[2])
+        sensor = self._sensor()
+        ch, sh = math.cos(sensor[2]), math.sin(sensor[2])
         r_h = np.array([[ch, -sh], [sh, ch]])
         # world: w' = Rh (R_a Rh^T (w - P) + t_robot) + P  =  R_a w + (P + Rh t_robot - R_a P)
-        pos = self._pose[:2]
+        pos = sensor[:2]
         t_world = pos + r_h @ t_robot - r_a @ pos
         # compose with the displacement already applied: w -> R_a (R_old w + t_old) + t_world
         self._disp = np.array(
@@ -481,7 +500,7 @@ class Simulator:
         """
         n = len(bearings)
         h = math.radians(self.config.sonar.half_angle_deg)
-        pose = self._pose
+        pose = self._sensor()
         # static reflectors near enough to matter, in the sensor frame
         seg = self._seg
         if len(seg):
@@ -747,7 +766,8 @@ class Simulator:
         codes: np.ndarray,
         hold: bool,
     ) -> Dict:
-        pose = self._pose.copy()
+        robot = self._pose.copy()
+        pose = self._sensor().copy()
         out: Dict[str, Any] = {
             "env": self.world.name,
             "seed": self.seed,
@@ -758,7 +778,8 @@ class Simulator:
             "reading_times": times.tolist(),
             "held": hold,
             "actor_time": tmid,
-            "robot_pose": pose.tolist(),
+            "robot_pose": robot.tolist(),
+            "sensor_pose": pose.tolist(),
             "labels": [LABELS[c] if c >= 0 else None for c in codes],
         }
         if self.person is not None:

@@ -13,6 +13,7 @@ recorded; the cycle lines are rebuilt from the records.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from typing import Any, Callable, Dict, Optional
 
@@ -77,7 +78,14 @@ def export_recording(
     """
     cfg = config or DEFAULT
     meta, lines = read_recording(directory)
-    del meta
+    mount = meta.get("sonar_mount", [0.0, 0.0])
+    if not (
+        isinstance(mount, list)
+        and len(mount) == 2
+        and all(isinstance(q, (int, float)) and not isinstance(q, bool) for q in mount)
+        and all(math.isfinite(q) for q in mount)
+    ):
+        raise ValueError(f"{directory}: meta.json's sonar_mount is not two numbers (m): {mount!r}")
     recording = open_recording(directory)
     records = [record_from_line(c) for c in lines]
     if offset is None:
@@ -90,7 +98,7 @@ def export_recording(
         for c, rec in zip(lines, records):
             ref, cur, _ = cycle_scans(recording, c)
             er, ec = extract_legs(ref, cur, near=rec.near_robot, gate=rec.gate, config=cfg)
-            pub.publish_cycle(CycleView(rec, ref, cur, er, ec))
+            pub.publish_cycle(CycleView(rec, ref, cur, er, ec, (mount[0], mount[1])))
             pub.publish_log(cycle_line(rec, total), rec.time)
             log(f"cycle {rec.cycle}: {rec.status}")
     return total

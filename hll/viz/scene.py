@@ -3,8 +3,8 @@
 Frames follow REP-103 (x forward, y left, z up, angles counter-clockwise)
 and REP-105's naming: ``world`` (where the pose is integrated; on the robot
 it is dead-reckoned), ``base_link`` (the robot, at its pose), ``sonar``
-(the swept sensor; hll's model puts its axis at the robot's origin, so
-``base_link → sonar`` is the identity).  Every function here is pure: a
+(the swept sensor, at ``FollowConfig.sonar_mount`` on the robot: ``base_link
+→ sonar`` a translation, the identity by default).  Every function here is pure: a
 cycle (:class:`hll.loop.CycleView`) in, ``(topic, message, log_time_ns)``
 out, stamped on the platform's clock moved by ``offset`` seconds (the
 epoch of the platform's time 0).
@@ -158,8 +158,10 @@ def laser_scan(scan: Scan, ns: int, frame: str = SONAR) -> LaserScan:
     )
 
 
-def transforms(pose: Sequence[float], ns: int) -> FrameTransforms:
-    """``world → base_link`` at ``pose`` and ``base_link → sonar`` (identity)."""
+def transforms(
+    pose: Sequence[float], ns: int, mount: Sequence[float] = (0.0, 0.0)
+) -> FrameTransforms:
+    """``world → base_link`` at ``pose`` and ``base_link → sonar`` (``mount``, no rotation)."""
     ts = stamp(ns)
     return FrameTransforms(
         transforms=[
@@ -174,7 +176,7 @@ def transforms(pose: Sequence[float], ns: int) -> FrameTransforms:
                 timestamp=ts,
                 parent_frame_id=BASE,
                 child_frame_id=SONAR,
-                translation=Vector3(x=0.0, y=0.0, z=0.0),
+                translation=Vector3(x=float(mount[0]), y=float(mount[1]), z=0.0),
                 rotation=_IDENTITY,
             ),
         ]
@@ -363,7 +365,7 @@ def tracking_entities(view: CycleView, ts: Timestamp) -> List[SceneEntity]:
         circle = np.column_stack((nx + rec.gate * np.cos(t), ny + rec.gate * np.sin(t)))
         out.append(
             SceneEntity(
-                timestamp=ts, frame_id=BASE, id="gate", lines=[_loop(circle, _GATE)], texts=[]
+                timestamp=ts, frame_id=SONAR, id="gate", lines=[_loop(circle, _GATE)], texts=[]
             )
         )
     v, w = (float(x) for x in rec.command[:2])
@@ -417,7 +419,7 @@ def cycle_messages(
     out: List[Message] = []
     for scan in (view.ref, view.cur):
         ns = nanos(scan.timestamp, offset)
-        out.append(("/tf", transforms(pose, ns), ns))
+        out.append(("/tf", transforms(pose, ns, view.mount), ns))
         out.append(("/sonar/scan", laser_scan(scan, ns), ns))
     ns = nanos(rec.time, offset)
     ts = stamp(ns)
