@@ -243,8 +243,9 @@ rm -rf "$ROOT/opt/hll-src" "$ROOT/opt/hll-test" "$ROOT/opt/wheelhouse"
 mkdir -p "$ROOT/opt/hll-src" "$ROOT/opt/hll-test" "$ROOT/opt/wheelhouse"
 git -C "$REPO" archive HEAD | tar -x -C "$ROOT/opt/hll-src"
 # tests run from a directory without hll/, so that `import hll` is the
-# installed, compiled package and not the source tree
-git -C "$REPO" archive HEAD tests pyproject.toml | tar -x -C "$ROOT/opt/hll-test"
+# installed, compiled package and not the source tree (tools/golden.py: the
+# golden test loads it; without an aarch64 folder of golden files it skips)
+git -C "$REPO" archive HEAD tests tools/golden.py pyproject.toml | tar -x -C "$ROOT/opt/hll-test"
 
 build_wheel() {
     in_root python3 -m venv --clear /opt/hll-venv &&
