@@ -1,4 +1,5 @@
 import json
+import platform
 
 import numpy as np
 import pytest
@@ -115,7 +116,12 @@ def test_paper_reproduces_the_former_default(method, capsys):
     """The same z, score and convergence evaluation; real numbers to 1e-9 relative,
     since a new NumPy moves their last bits (2026-12-24: 1e-15 in the pure dx), and
     ``nfev`` within 2: Newton's stopping test after convergence compares steps near
-    ``xtol`` and a last bit moved it from 16 to 17 evaluations (pure backend)."""
+    ``xtol`` and a last bit moved it from 16 to 17 evaluations (pure backend).
+
+    The figures are x86-64's.  Elsewhere (aarch64 fuses multiply-adds) the
+    last bits differ from the first step and CEDNLGSA's search amplifies
+    them (arm64 under qemu, 2026-12-24: 0.07 mm in dx, 4e-4 rad in phi):
+    there the same answer to 1 mm and 2 mrad, the same status."""
     from hll import backend
 
     assert main(["match", "--example", "--paper", "--method", method, "--seed", "7",
@@ -123,10 +129,14 @@ def test_paper_reproduces_the_former_default(method, capsys):
     out = json.loads(capsys.readouterr().out)
     *reals, nfev, converged_fev = BEFORE_ISSUE_18[(backend(), method)]
     got = [out["dx_m"], out["dy_m"], out["phi_rad"], out["fun"]]
+    assert out["status"] == "ok" and out["converged"] and out["registration"] == "sndt"
+    if platform.machine() != "x86_64":
+        assert got == pytest.approx(reals, abs=1e-3)
+        assert abs(got[2] - reals[2]) < 2e-3
+        return
     assert got == pytest.approx(reals, rel=1e-9, abs=1e-12)
     assert out["converged_fev"] == converged_fev
     assert abs(out["nfev"] - nfev) <= (0 if backend() == "cython" else 2)
-    assert out["status"] == "ok" and out["converged"] and out["registration"] == "sndt"
 
 
 def test_centres_flag_takes_every_mode_and_refuses_paper_with_it(capsys):

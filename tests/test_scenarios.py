@@ -49,7 +49,8 @@ def test_the_scenarios_are_shipped_and_packaged():
     assert set(OURS) <= set(SHIPPED)
     for name, path in SHIPPED.items():
         assert os.path.dirname(path) == table3.WORLDS_DIR and path.endswith(f"{name}.json")
-    with open(os.path.join(os.path.dirname(table3.WORLDS_DIR), "..", "..", "pyproject.toml")) as f:
+    # the project file beside tests/ (the package may be installed elsewhere, as a wheel)
+    with open(os.path.join(os.path.dirname(__file__), "..", "pyproject.toml")) as f:
         assert '"data/worlds/*.json"' in f.read()
 
 
