@@ -73,7 +73,7 @@ def test_a_mount_that_is_not_two_small_offsets_is_refused(bad):
     with pytest.raises(ValueError, match="sonar_mount"):
         FollowConfig(sonar_mount=bad)
     cfg = replace(DEFAULT.sim, robot=replace(DEFAULT.sim.robot, sonar_mount=bad))
-    with pytest.raises((ValueError, TypeError)):
+    with pytest.raises(ValueError, match="sonar_mount"):
         Simulator("corridor", seed=0, config=cfg)
 
 

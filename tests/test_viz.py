@@ -503,6 +503,20 @@ def test_a_mounted_sonar_is_placed_on_the_robot_live_and_exported(tmp_path):
         assert seen and all(np.allclose(s, mount) for s in seen), (path.name, seen)
 
 
+@pytest.mark.parametrize("bad", [[1.5, 0.0], [0.1], ["a", 0.0], [True, 0.0], 0.08, None])
+def test_export_refuses_a_malformed_sonar_mount(bad, tmp_path):
+    pytest.importorskip("foxglove")
+    pytest.importorskip("mcap")
+    from hll.viz.export import export_recording
+
+    rec_dir = tmp_path / "rec"
+    run_loop(_sim(), cycles=1, method="newton", record=str(rec_dir), log=lambda s: None)
+    meta = json.loads((rec_dir / "meta.json").read_text())
+    (rec_dir / "meta.json").write_text(json.dumps({**meta, "sonar_mount": bad}))
+    with pytest.raises(ValueError, match="sonar_mount"):
+        export_recording(str(rec_dir), str(tmp_path / "e.mcap"))
+
+
 def test_hll_export_mcap_command(tmp_path, capsys):
     pytest.importorskip("foxglove")
     pytest.importorskip("mcap")

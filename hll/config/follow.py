@@ -258,7 +258,7 @@ class FollowConfig:
         if a is not None and not (_reals((a,), 1) and 0 < a <= 180):
             raise ValueError(f"avoid_turn must be None or in (0, 180] degrees, got {a!r}")
         m = self.sonar_mount
-        if not _reals(m, 2) or not all(abs(q) < 1.0 for q in m):
+        if not sonar_mount_ok(m):
             raise ValueError(f"sonar_mount must be two offsets (m) under 1 m, got {m!r}")
         h = self.hypotheses
         if isinstance(h, bool) or not isinstance(h, numbers.Integral) or h < 1:
@@ -271,6 +271,15 @@ class FollowConfig:
             v = getattr(self, name)
             if not _reals((v,), 1) or not 0 <= v < math.inf:
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+
+
+def sonar_mount_ok(mount) -> bool:
+    """Whether ``mount`` is a sonar mount: two real offsets (m), each under 1 m.
+
+    The one check of ``FollowConfig.sonar_mount``, ``RobotSimConfig.sonar_mount``
+    and a recording's ``meta.json``.
+    """
+    return _reals(mount, 2) and all(abs(q) < 1.0 for q in mount)
 
 
 def _reals(values, n: int) -> bool:

@@ -44,6 +44,7 @@ import numpy as np
 
 from hll._rng import resolve_rng
 from hll.config import DEFAULT, Config, SimConfig
+from hll.config.follow import sonar_mount_ok
 from hll.scan import Scan, sector_bearings
 from hll.sim.actors import Mover, Walker, leg_pose, leg_poses
 from hll.sim.environments import environment
@@ -80,7 +81,7 @@ def _check_config(cfg: SimConfig) -> None:
     if cfg.robot.radius <= 0 or cfg.robot.substep_s <= 0:
         raise ValueError("robot: radius and substep_s must be > 0")
     m = cfg.robot.sonar_mount
-    if len(m) != 2 or not all(math.isfinite(q) and abs(q) < 1.0 for q in m):
+    if not sonar_mount_ok(m):
         raise ValueError(f"robot: sonar_mount must be two offsets (m) under 1 m, got {m!r}")
     if not 0 <= cfg.robot.motion_error < 1:
         raise ValueError(f"robot: motion_error must be in [0, 1), got {cfg.robot.motion_error!r}")

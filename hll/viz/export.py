@@ -13,11 +13,11 @@ recorded; the cycle lines are rebuilt from the records.
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 from typing import Any, Callable, Dict, Optional
 
 from hll.config import DEFAULT, Config
+from hll.config.follow import sonar_mount_ok
 from hll.loop import CycleRecord, CycleView
 from hll.pipeline import extract_legs
 from hll.recording import META, cycle_scans, open_recording, read_recording
@@ -79,13 +79,10 @@ def export_recording(
     cfg = config or DEFAULT
     meta, lines = read_recording(directory)
     mount = meta.get("sonar_mount", [0.0, 0.0])
-    if not (
-        isinstance(mount, list)
-        and len(mount) == 2
-        and all(isinstance(q, (int, float)) and not isinstance(q, bool) for q in mount)
-        and all(math.isfinite(q) for q in mount)
-    ):
-        raise ValueError(f"{directory}: meta.json's sonar_mount is not two numbers (m): {mount!r}")
+    if not isinstance(mount, list) or not sonar_mount_ok(mount):
+        raise ValueError(
+            f"{directory}: meta.json's sonar_mount is not two offsets (m) under 1 m: {mount!r}"
+        )
     recording = open_recording(directory)
     records = [record_from_line(c) for c in lines]
     if offset is None:
