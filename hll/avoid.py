@@ -18,7 +18,9 @@ anywhere in the 30° cone; a sweep sees an object from every bearing whose
 cone holds it, so the placed readings spread over the cone's width around
 it and the true place is among them: avoiding all of them is conservative.
 The person's own legs are not obstacles here (``follow.min_gap`` keeps the
-robot off them): their cone shadow (:func:`person_shadow`) is left out.
+robot off them): their cone shadow (:func:`person_shadow`) is left out,
+but for what lies within the footprint's clearance (a track gone astray
+onto a wall end would otherwise hide the wall the robot scrapes).
 Only readings both sweeps of the pair saw count, so one false echo does not
 stop the robot.  See docs/tuning.md#followconfig-avoid for what it measured.
 """
@@ -59,23 +61,29 @@ def obstacle_points(
     ``tracker.static_map``, the centres of cells known static within
     ``reach`` (m) of the robot; without each scan's person shadow
     (:func:`person_shadow`, where ``tracker`` puts the person at the scan's
-    time).
+    time), except readings within ``follow.robot_radius +
+    follow.clearance`` of the rotation centre: the robot does not push
+    into what it nearly touches, be it the person or a wall beside a track
+    gone astray.
     """
     track = tracker if tracker is not None and tracker.position is not None else None
     sonar = sensor_pose(pose, config.follow.sonar_mount)
+    mount = np.asarray(config.follow.sonar_mount, dtype=np.float64)
+    touch = config.follow.robot_radius + config.follow.clearance
     pts = []
     for s in scans:
         xy = s.points()
         if track is not None and len(xy):
             ok = s.valid
             person = to_robot(sonar, track.at(s.time_of(np.flatnonzero(ok))))
-            xy = xy[~person_shadow(s.ranges[ok], s.bearings[ok], person, config)]
+            shade = person_shadow(s.ranges[ok], s.bearings[ok], person, config)
+            shade &= np.hypot(*(xy + mount).T) >= touch  # what it nearly touches, it sees
+            xy = xy[~shade]
         pts.append(xy)
     if len(pts) > 1:
         pts = [
             _confirmed(p, pts[:i] + pts[i + 1 :], config.follow.confirm) for i, p in enumerate(pts)
         ]
-    mount = np.asarray(config.follow.sonar_mount, dtype=np.float64)
     if mount.any():  # the readings into the robot's frame (the sonar faces ahead)
         pts = [p + mount for p in pts]
     if track is not None:

@@ -126,6 +126,24 @@ def test_the_person_shadow_is_not_an_obstacle():
     np.testing.assert_allclose(np.hypot(pts[:, 0], pts[:, 1]), [0.4, 0.4])
 
 
+def test_what_the_robot_nearly_touches_is_an_obstacle_even_in_the_shadow():
+    """A track 0.3 m ahead shades the whole sector (corridor, seed 0: a track held on a
+    wall end; the robot scraped the wall beside it in 10 moves)."""
+    tr = PersonTracker(CFG)
+    tr.update(1.0, [0.3, 0.0])
+    ref = _scan({-18: 0.14, 0: 0.25, 30: 0.3})
+    assert person_shadow(ref.ranges[ref.valid], ref.bearings[ref.valid], [0.3, 0.0], DEFAULT).all()
+    pts = obstacle_points((ref, ref), tr, (0.0, 0.0, 0.0), DEFAULT)
+    np.testing.assert_allclose(np.hypot(pts[:, 0], pts[:, 1]), [0.14, 0.14])  # within 0.17 m
+    v, w = safe_command(0.05, 0.1, pts, CFG)  # the creep into it is refused
+    path = arc(v, w, CFG.move_s)
+    assert np.all(np.linalg.norm(path[1:] - pts[0], axis=1) >= 0.14 - 1e-3)
+    assert np.min(np.linalg.norm(arc(0.05, 0.1, CFG.move_s)[1:] - pts[0], axis=1)) < 0.13
+    # with the sonar 0.1 m ahead the same reading is 0.24 m from the wheels: the person's
+    mounted = replace(DEFAULT, follow=replace(CFG, sonar_mount=(0.1, 0.0)))
+    assert len(obstacle_points((ref, ref), tr, (0.0, 0.0, 0.0), mounted)) == 0
+
+
 def test_the_static_memory_is_an_obstacle_too():
     tr = PersonTracker(CFG)
     tr.update(0.0, [2.0, 2.0])  # far off: its shadow is elsewhere
