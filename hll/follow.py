@@ -91,28 +91,32 @@ def follow_track(
     now_robot = to_robot(pose, tracker.at(clock()))
     aim = to_robot(pose, tracker.at(t_aim))
     if not found:
-        aim = search_aim(aim, config.search_range)
-        if np.hypot(*(now_robot - np.asarray(config.sonar_mount))) >= config.far_range:
-            now_robot = search_aim(now_robot, config.search_range)
+        mount = config.sonar_mount
+        aim = search_aim(aim, config.search_range, mount)
+        if np.hypot(*(now_robot - np.asarray(mount))) >= config.far_range:
+            now_robot = search_aim(now_robot, config.search_range, mount)
     return follow_command(aim, config, person_now=now_robot)
 
 
-def search_aim(target, search_range: float) -> np.ndarray:
-    """``target`` (robot frame) pushed out along its bearing to ``search_range`` at least.
+def search_aim(target, search_range: float, origin=(0.0, 0.0)) -> np.ndarray:
+    """``target`` (robot frame) pushed out from ``origin`` to ``search_range`` at least.
 
     After a pair of sweeps without the person, the track still predicts
     them, but they cannot be where the sonar would have seen them: a
     person who was not found in range has walked out of it (the paper's
     follower has no other sensor).  The robot then follows the predicted
     bearing beyond the sonar's range, to find them again next cycle.
+    ``origin`` is where the range is counted from: the sonar
+    (``follow.sonar_mount``, robot frame).
     """
-    t = np.asarray(target, dtype=np.float64)
+    o = np.asarray(origin, dtype=np.float64)
+    t = np.asarray(target, dtype=np.float64) - o
     rho = float(np.hypot(*t))
     if rho >= search_range:
-        return t
+        return t + o
     if rho < 1e-9:
-        return np.array([search_range, 0.0])
-    return t * (search_range / rho)
+        return np.array([search_range, 0.0]) + o
+    return t * (search_range / rho) + o
 
 
 def scan_sector(

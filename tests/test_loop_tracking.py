@@ -159,6 +159,9 @@ def test_search_aim_looks_beyond_the_sonar_range():
     np.testing.assert_allclose(search_aim([0.3, 0.4], 1.2), [0.72, 0.96])
     np.testing.assert_allclose(search_aim([2.0, 0.0], 1.2), [2.0, 0.0])  # already beyond
     np.testing.assert_allclose(search_aim([0.0, 0.0], 1.2), [1.2, 0.0])
+    # counted from a sonar 0.1 m ahead of the wheels: 1.2 m from there
+    np.testing.assert_allclose(search_aim([0.4, 0.4], 1.2, (0.1, 0.0)), [0.82, 0.96])
+    np.testing.assert_allclose(search_aim([1.4, 0.0], 1.2, (0.1, 0.0)), [1.4, 0.0])
 
 
 def test_pattern_position_averages_the_legs_and_drops_a_stray_far_leg():

@@ -143,6 +143,19 @@ def test_the_follower_keeps_its_distance_from_the_sonar():
     assert v == 0.0  # min_gap from the wheels: the robot's body
 
 
+def test_the_search_looks_beyond_the_sonars_range_not_the_wheels():
+    """After a pair without the person the aim is ``search_range`` from the sonar."""
+    from hll.follow import follow_track
+    from hll.tracking import PersonTracker
+
+    fc = replace(FollowConfig(), sonar_mount=(0.1, 0.0))
+    tr = PersonTracker(fc)
+    tr.update(0.0, [0.9, 0.0])  # 0.8 m ahead of the sonar, beyond far_range: walked on
+    v, w = follow_track(tr, (0.0, 0.0, 0.0), lambda: 0.0, 0.0, False, fc)
+    # aimed at 1.2 m from the sonar (1.3 m from the wheels), distance 0.3 m from the sonar
+    assert (v, w) == pytest.approx((fc.k_v * (fc.search_range - fc.distance), 0.0))
+
+
 def test_the_robot_config_sets_the_mount(tmp_path):
     from hll.hardware import load_robot_config
     from hll.run import robot_follow
