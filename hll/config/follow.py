@@ -138,7 +138,7 @@ class FollowConfig:
         artifacts, a real sonar's cross-talk) does not stop the robot.
     search_range : float
         After a cycle without the person, the robot drives as if they were
-        at least this far (m) along the predicted bearing
+        at least this far (m) from the sonar along the predicted bearing
         (:func:`hll.loop.search_aim`): beyond the sonar's 80 cm, since
         they were not seen within it.
     min_gap : float
