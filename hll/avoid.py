@@ -72,20 +72,18 @@ def obstacle_points(
     touch = config.follow.robot_radius + config.follow.clearance
     pts = []
     for s in scans:
-        xy = s.points()
+        xy = s.points() + mount  # into the robot's frame (the sonar faces ahead)
         if track is not None and len(xy):
             ok = s.valid
             person = to_robot(sonar, track.at(s.time_of(np.flatnonzero(ok))))
             shade = person_shadow(s.ranges[ok], s.bearings[ok], person, config)
-            shade &= np.hypot(*(xy + mount).T) >= touch  # what it nearly touches, it sees
+            shade &= np.hypot(xy[:, 0], xy[:, 1]) >= touch  # what it nearly touches, it sees
             xy = xy[~shade]
         pts.append(xy)
     if len(pts) > 1:
         pts = [
             _confirmed(p, pts[:i] + pts[i + 1 :], config.follow.confirm) for i, p in enumerate(pts)
         ]
-    if mount.any():  # the readings into the robot's frame (the sonar faces ahead)
-        pts = [p + mount for p in pts]
     if track is not None:
         local = to_robot(pose, track.static_map.known_points())
         pts.append(local[np.hypot(local[:, 0], local[:, 1]) <= reach])
