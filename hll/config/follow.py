@@ -98,7 +98,8 @@ class FollowConfig:
     far_range, sigma_far : float
         A fix whose readings' median range exceeds ``far_range`` (m) is
         trusted only to ``sigma_far`` (m): near the 80 cm limit the far
-        side of the legs is cut off and the fix falls short.
+        side of the legs is cut off and the fix falls short.  See
+        docs/tuning.md#followconfig-far_range-sigma_far.
     avoid : bool
         Check each move against the pair's readings and the static memory
         and steer around what it would hit (:func:`hll.avoid.safe_command`;
