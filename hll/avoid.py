@@ -16,7 +16,11 @@ follows.
 A reading is placed on the beam's axis while its echo may come from
 anywhere in the 30° cone; a sweep sees an object from every bearing whose
 cone holds it, so the placed readings spread over the cone's width around
-it and the true place is among them: avoiding all of them is conservative.
+it, and the true place is among them: avoiding all of them is
+conservative.  With ``follow.avoid_desmear`` (off by default) each run of
+readings of one range is cut back by the cone's effective half-angle at
+both ends (:func:`desmeared`): a chair leg is where the middle of its run
+points, not a 30° arc across the gap beside it.
 The person's own legs are not obstacles here (``follow.min_gap`` keeps the
 robot off them): their cone shadow (:func:`person_shadow`) is left out,
 but for what lies within the footprint's clearance (a track gone astray
@@ -39,7 +43,7 @@ if TYPE_CHECKING:
     from hll.scan import Scan
     from hll.tracking import PersonTracker
 
-__all__ = ["arc", "obstacle_points", "person_shadow", "safe_command"]
+__all__ = ["arc", "desmeared", "obstacle_points", "person_shadow", "safe_command"]
 
 _STEPS = 12
 """Points per simulated arc (plus its start): 2.5 cm apart at 0.1 m/s over 3 s."""
@@ -57,7 +61,8 @@ def obstacle_points(
     The valid readings of ``scans`` (taken at ``pose``, from the sonar at
     ``follow.sonar_mount`` on the robot) that a reading of
     another of the scans confirms within ``follow.confirm`` (m): a single
-    false echo does not stop the robot; and, from
+    false echo does not stop the robot; with ``follow.avoid_desmear``, only
+    those :func:`desmeared` keeps; and, from
     ``tracker.static_map``, the centres of cells known static within
     ``reach`` (m) of the robot; without each scan's person shadow
     (:func:`person_shadow`, where ``tracker`` puts the person at the scan's
@@ -73,13 +78,16 @@ def obstacle_points(
     pts = []
     for s in scans:
         xy = s.points() + mount  # into the robot's frame (the sonar faces ahead)
+        keep = np.ones(len(xy), dtype=bool)
+        if config.follow.avoid_desmear:
+            keep = desmeared(s, config.legs.beam_half_angle, config.cluster.rd_th)
         if track is not None and len(xy):
             ok = s.valid
             person = to_robot(sonar, track.at(s.time_of(np.flatnonzero(ok))))
             shade = person_shadow(s.ranges[ok], s.bearings[ok], person, config)
             shade &= np.hypot(xy[:, 0], xy[:, 1]) >= touch  # what it nearly touches, it sees
-            xy = xy[~shade]
-        pts.append(xy)
+            keep &= ~shade
+        pts.append(xy[keep])
     if len(pts) > 1:
         pts = [
             _confirmed(p, pts[:i] + pts[i + 1 :], config.follow.confirm) for i, p in enumerate(pts)
@@ -88,6 +96,53 @@ def obstacle_points(
         local = to_robot(pose, track.static_map.known_points())
         pts.append(local[np.hypot(local[:, 0], local[:, 1]) <= reach])
     return np.vstack(pts) if pts else np.zeros((0, 2))
+
+
+def desmeared(scan: Scan, half_angle: float, like: float) -> np.ndarray:
+    """Which valid readings of ``scan`` (``scan.points()``'s order) are an object, not its smear.
+
+    The sonar reports the nearest echo within its cone on the beam's axis,
+    so an object is seen at its range from every bearing within
+    ``half_angle`` of it: a run of neighbouring readings whose ranges differ
+    by at most ``like`` (m) from one to the next is one object widened by
+    ``half_angle`` (rad) at each end.  The run's readings more than
+    ``half_angle`` inside both ends are kept; of a run narrower than that,
+    the one(s) nearest its middle.  An end at the sweep's first or last
+    bearing is not cut (the object may go on beyond the sweep), and a
+    bearing without an echo ends a run.
+
+    Parameters
+    ----------
+    scan : Scan
+    half_angle : float
+        The cone's effective half-angle (rad): ``legs.beam_half_angle``.
+    like : float
+        Largest range step (m) within one object's run.
+
+    Returns
+    -------
+    (n_valid,) bool ndarray
+    """
+    idx = np.flatnonzero(scan.valid)
+    keep = np.zeros(idx.size, dtype=bool)
+    if idx.size == 0:
+        return keep
+    every = np.sort(scan.bearings)
+    step = float(np.median(np.diff(every))) if every.size > 1 else 0.0
+    order = np.argsort(scan.bearings[idx], kind="stable")
+    b, r = scan.bearings[idx][order], scan.ranges[idx][order]
+    ends = np.flatnonzero((np.abs(np.diff(r)) > like) | (np.diff(b) > 1.5 * step)) + 1
+    eps = 1e-9
+    for run in np.split(np.arange(b.size), ends):
+        lo, hi = b[run[0]], b[run[-1]]
+        cut_lo = 0.0 if lo <= every[0] + eps else half_angle
+        cut_hi = 0.0 if hi >= every[-1] - eps else half_angle
+        inside = (b[run] >= lo + cut_lo - eps) & (b[run] <= hi - cut_hi + eps)
+        if not inside.any():
+            off = np.abs(b[run] - 0.5 * (lo + hi))
+            inside = off <= off.min() + eps
+        keep[order[run[inside]]] = True
+    return keep
 
 
 def _confirmed(p: np.ndarray, others, radius: float) -> np.ndarray:

@@ -4,8 +4,10 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from hll.avoid import arc, obstacle_points, person_shadow, safe_command
+from hll.avoid import arc, desmeared, obstacle_points, person_shadow, safe_command
 from hll.config import DEFAULT, FollowConfig
 from hll.platform import SimPlatform
 from hll.scan import Scan
@@ -144,6 +146,87 @@ def test_what_the_robot_nearly_touches_is_an_obstacle_even_in_the_shadow():
     assert len(obstacle_points((ref, ref), tr, (0.0, 0.0, 0.0), mounted)) == 0
 
 
+HALF = DEFAULT.legs.beam_half_angle
+LIKE = DEFAULT.cluster.rd_th
+
+
+def _kept_bearings(ranges_by_bearing):
+    s = _scan(ranges_by_bearing)
+    keep = desmeared(s, HALF, LIKE)
+    return np.round(np.degrees(s.bearings[s.valid][keep])).tolist()
+
+
+def test_desmeared_keeps_a_thin_objects_middle():
+    # a post at 0 deg, 0.5 m: seen from every bearing within the 15 deg cone
+    post = {deg: 0.5 for deg in range(-15, 16, 3)}
+    assert _kept_bearings(post) == [-3.0, 0.0, 3.0]  # 12 deg cut off at each end
+    # a run narrower than twice the half-angle keeps its middle
+    assert _kept_bearings({deg: 0.5 for deg in range(-6, 7, 3)}) == [0.0]
+    assert _kept_bearings({-3: 0.5, 0: 0.5}) == [-3.0, 0.0]
+    # a lone reading is its own middle
+    assert _kept_bearings({30: 0.4}) == [30.0]
+
+
+def test_desmeared_splits_runs_at_range_steps_and_gaps_and_spares_the_sweeps_edges():
+    two = {deg: 0.5 for deg in range(-30, 1, 3)}
+    two.update({deg: 0.7 for deg in range(3, 34, 3)})  # a farther object right beside it
+    assert _kept_bearings(two) == [-18.0, -15.0, -12.0, 15.0, 18.0, 21.0]
+    gap = {deg: 0.5 for deg in range(-30, 31, 3) if deg != 0}  # one bearing without echo
+    assert _kept_bearings(gap) == [-18.0, -15.0, 15.0, 18.0]
+    # a wall from the sweep's first bearing on: its end there is not cut
+    assert _kept_bearings({deg: 0.4 for deg in range(-60, -44, 3)}) == [-60.0, -57.0]
+    none = _scan({})
+    assert desmeared(none, HALF, LIKE).shape == (0,)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.one_of(st.just(float("nan")), st.floats(0.02, 0.8)), min_size=1, max_size=61))
+def test_desmeared_never_loses_an_object(ranges):
+    """Every run of like ranges keeps at least one reading: nothing seen is dropped whole."""
+    r = np.array(ranges)
+    s = Scan(np.radians(np.arange(r.size) * 3.0 - 90.0), r, 0.0)
+    keep = desmeared(s, HALF, LIKE)
+    assert keep.shape == (int(s.valid.sum()),) and keep.dtype == bool
+    v = np.flatnonzero(s.valid)
+    for k, i in enumerate(v):  # the run's ends: a gap or a range step on both sides
+        left = i == 0 or not s.valid[i - 1] or abs(r[i] - r[i - 1]) > LIKE
+        right = i == r.size - 1 or not s.valid[i + 1] or abs(r[i + 1] - r[i]) > LIKE
+        if left and right:
+            assert keep[k]  # a lone reading is its own middle
+    assert keep.any() == bool(v.size)
+
+
+def _two_chair_legs():
+    w = World(name="a gap between two chair legs")
+    w.add_wall([-1.0, -1.5], [4.0, -1.5], "plaster")
+    for y in (0.25, -0.25):
+        w.add_circle([0.45, y], 0.015, "wood")
+    w.robot_pose = (0.0, 0.0, 0.0)
+    return w
+
+
+def test_the_robot_drives_through_a_gap_the_cone_would_close():
+    """Two chair legs 0.5 m apart, 0.45 m ahead: the robot (0.17 m) fits between them.
+
+    Every reading on its beam's axis smears each leg over the 30 deg cone,
+    into the path; without the smear the command is kept, and the legs are
+    where the kept readings are.
+    """
+    ref, cur = Simulator(_two_chair_legs(), seed=0).pair()
+    legs = np.array([[0.45, 0.25], [0.45, -0.25]])
+    got = {}
+    for desmear in (True, False):
+        cfg = replace(DEFAULT, follow=replace(CFG, avoid_desmear=desmear))
+        pts = obstacle_points((ref, cur), None, (0.0, 0.0, 0.0), cfg)
+        got[desmear] = (pts, safe_command(0.15, 0.0, pts, cfg.follow))
+    pts, cmd = got[True]
+    assert cmd == (0.15, 0.0)
+    assert np.all(np.min(np.linalg.norm(pts[:, None] - legs[None], axis=-1), axis=1) < 0.05)
+    smeared, cut = got[False]
+    assert len(smeared) > 2 * len(pts) and cut[0] < 0.15  # the smear blocks the path
+    assert _clearance(*cmd, legs) > RADIUS  # and the path it drives misses the legs
+
+
 def test_the_static_memory_is_an_obstacle_too():
     tr = PersonTracker(CFG)
     tr.update(0.0, [2.0, 2.0])  # far off: its shadow is elsewhere
@@ -164,14 +247,15 @@ def _leg_in_the_way():
     return w
 
 
-@pytest.mark.parametrize("avoid", [True, False])
-def test_the_robot_does_not_drive_into_a_chair_leg(avoid):
+@pytest.mark.parametrize("avoid, desmear", [(True, False), (True, True), (False, False)])
+def test_the_robot_does_not_drive_into_a_chair_leg(avoid, desmear):
     """The follower aims straight through a chair leg; with the avoidance on it goes round."""
     from dataclasses import replace
 
     from hll.loop import run_loop
 
-    cfg = replace(DEFAULT, follow=replace(DEFAULT.follow, avoid=avoid, track_sector=None))
+    follow = replace(DEFAULT.follow, avoid=avoid, track_sector=None, avoid_desmear=desmear)
+    cfg = replace(DEFAULT, follow=follow)
     sim = Simulator(_leg_in_the_way(), seed=0, config=cfg)
     plat = SimPlatform(sim)
 

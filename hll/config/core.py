@@ -188,7 +188,7 @@ FOLLOW_KEPT_IN_PAPER_LOOP: FrozenSet[str] = frozenset(
         "standing_pattern", "standing_close", "walk_m",
         "static_cell", "static_cycles", "static_tolerance", "static_exclude",
         # the avoidance's footprint: inert with avoid off
-        "robot_radius", "clearance", "person_clear", "confirm", "avoid_turn",
+        "robot_radius", "clearance", "person_clear", "confirm", "avoid_turn", "avoid_desmear",
         # one sector for both sweeps of a pair: inert with track_sector None (whole sweeps)
         "pair_sector",
         # where the sonar stands on the robot: the robot's geometry, not a method

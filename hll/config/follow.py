@@ -112,6 +112,15 @@ class FollowConfig:
         is then one of its moves.  None: any heading (a detour round a
         second person could turn the robot's back on the first).  Source:
         ours; docs/tuning.md#followconfig-avoid.
+    avoid_desmear : bool
+        The avoidance takes each object's readings without the cone's smear
+        (:func:`hll.avoid.desmeared`): a run of readings of one range loses
+        ``legs.beam_half_angle`` at both ends (a thin chair leg keeps its
+        middle), except where it meets the sweep's edge.  False (the
+        default): every reading on its beam's axis, each object widened by
+        the cone.  On, the robot passes between chair legs but touches
+        more furniture, for a gain within the noise: source ours,
+        docs/tuning.md#followconfig-avoid_desmear.
     robot_radius, clearance : float
         The footprint radius (m) the avoidance keeps clear (0.12 m: the
         simulated DD-WMR's, ``SimConfig.robot.radius``; set your robot's)
@@ -240,6 +249,7 @@ class FollowConfig:
     min_gap: float = 0.3
     avoid: bool = True
     avoid_turn: Optional[float] = 75.0
+    avoid_desmear: bool = False
     robot_radius: float = 0.12
     clearance: float = 0.05
     sonar_mount: Tuple[float, float] = (0.0, 0.0)
