@@ -279,7 +279,7 @@ def ransac_cells(
 
 
 def _triples(n):
-    """Every 3-subset of range(n), (C(n, 3), 3), in lexicographic order."""
-    from itertools import combinations
+    """Every 3-subset of range(n), (C(n, 3), 3), in lexicographic order (cached, read-only)."""
+    from hll.ndt import _all_triples  # here, not at the top: hll.ndt imports the backends
 
-    return np.array(list(combinations(range(n), 3)), dtype=np.int_).reshape(-1, 3)
+    return _all_triples(n)
