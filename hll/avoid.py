@@ -37,6 +37,7 @@ import numpy as np
 
 from hll.clustering import _within
 from hll.config import Config, FollowConfig
+from hll.scan import bearing_step
 from hll.tracking import sensor_pose, to_robot
 
 if TYPE_CHECKING:
@@ -78,9 +79,10 @@ def obstacle_points(
     pts = []
     for s in scans:
         xy = s.points() + mount  # into the robot's frame (the sonar faces ahead)
-        keep = np.ones(len(xy), dtype=bool)
         if config.follow.avoid_desmear:
             keep = desmeared(s, config.legs.beam_half_angle, config.cluster.rd_th)
+        else:
+            keep = np.ones(len(xy), dtype=bool)
         if track is not None and len(xy):
             ok = s.valid
             person = to_robot(sonar, track.at(s.time_of(np.flatnonzero(ok))))
@@ -128,7 +130,7 @@ def desmeared(scan: Scan, half_angle: float, like: float) -> np.ndarray:
     if idx.size == 0:
         return keep
     every = np.sort(scan.bearings)
-    step = float(np.median(np.diff(every))) if every.size > 1 else 0.0
+    step = bearing_step(every)
     order = np.argsort(scan.bearings[idx], kind="stable")
     b, r = scan.bearings[idx][order], scan.ranges[idx][order]
     ends = np.flatnonzero((np.abs(np.diff(r)) > like) | (np.diff(b) > 1.5 * step)) + 1
