@@ -247,6 +247,7 @@ EXPERIMENTS = {
     "follow-oracle": "hll.experiments.follow_oracle",
     "table2": "hll.experiments.table2",
     "table3": "hll.experiments.table3",
+    "compare": "hll.experiments.compare",
     "all": "hll.experiments.report",
 }
 
