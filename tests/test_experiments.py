@@ -238,6 +238,10 @@ def test_table3_repetitions_add_a_robustness_table(tmp_path):
     kept = sum(s["reason"] == "duration" and s["track_end_ok"] for s in out)
     assert row.startswith(f"| Map1 (corridor) | 2 | {ran}/2 | {kept}/2 |")
     assert json.loads((tmp_path / "table3.json").read_text())[1]["rep"] == 1
+    from hll.experiments import compare
+
+    c = compare.compare_runs(*(compare.load_runs(str(tmp_path)),) * 2)  # the real file's fields
+    assert (c.total.runs, c.total.kept_base, c.total.won, c.total.lost) == (2, kept, 0, 0)
     with pytest.raises(ValueError, match="reps"):
         table3.run_table3(str(tmp_path), envs=[ENV], cycles=1, config=CFG, reps=0)
 
