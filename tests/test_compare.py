@@ -140,3 +140,19 @@ def test_main_pools_seed_sets(tmp_path, capsys):
     assert "no partner" in capsys.readouterr().err
     assert compare.main(["--base", a0, "--new", str(tmp_path / "nowhere")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def test_medians_of_the_accuracy_fields_over_paired_runs():
+    base = [_run("room", i, True) for i in range(5)]
+    new = [_run("room", i, True) for i in range(5)]
+    for r, rmse in zip(base, (0.1, 0.3, None, float("nan"), 1.1)):  # None, NaN: left out
+        r["track_rmse_m"] = rmse
+    for r, rmse in zip(new, (0.2, 0.4, 0.6, 2.0, 0.5)):
+        r["track_rmse_m"] = rmse
+    base.append(_run("room", 99, True) | {"track_rmse_m": 5.0})  # unpaired: not counted
+    c = compare_runs(base, new, strict=False)
+    assert c.medians["track_rmse_m"] == pytest.approx((0.3, 0.5))  # medians, not means
+    x_base, x_new = c.medians["robot_path_mae_x_m"]
+    assert x_base != x_base and x_new != x_new  # no run has it: NaN
+    text = compare.markdown_compare(c)
+    assert "track RMSE 0.300 m / 0.500 m; robot-path MAE x — / —" in text

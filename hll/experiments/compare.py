@@ -11,6 +11,10 @@ for the 30-60 discordant runs typical of two variants of the follow loop
 over 200 runs: the size of most differences measured on it
 (docs/tuning.md).
 
+It also gives the medians of the track RMSE and the robot-path MAE over
+the paired runs (:data:`MEDIANS`): a variant can place better and keep
+fewer.
+
 A run is *kept* as in Table III's robustness table
 (:func:`hll.experiments.table3.markdown`): it ran its whole time
 (reason ``"duration"``) and ended with the track on the person.
@@ -21,7 +25,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 from hll.experiments import command
@@ -40,6 +44,13 @@ __all__ = [
 
 Key = Tuple[str, str, int]
 """A run's identity: (scenario, loop, simulator seed)."""
+
+MEDIANS = {
+    "track_rmse_m": "track RMSE",
+    "robot_path_mae_x_m": "robot-path MAE x",
+    "robot_path_mae_y_m": "robot-path MAE y",
+}
+"""Run fields whose medians a comparison reports (issue #13's accuracy targets), and their names."""
 
 
 def kept(summary: Dict[str, Any]) -> bool:
@@ -127,11 +138,15 @@ class Comparison:
         Per scenario and loop, in the base set's order.
     only_base, only_new : int
         Runs with no partner in the other set (left out of every count).
+    medians : dict
+        Per field of :data:`MEDIANS`: its median over the paired runs of
+        the base and of the new set (NaN where no run has it).
     """
 
     rows: List[Row]
     only_base: int = 0
     only_new: int = 0
+    medians: Dict[str, Tuple[float, float]] = field(default_factory=dict)
 
     @property
     def total(self) -> Row:
@@ -187,7 +202,21 @@ def compare_runs(
     if not counts:
         raise ValueError("no run of one set pairs with a run of the other")
     rows = [Row(env, loop, *c) for (env, loop), c in counts.items()]
-    return Comparison(rows, len(only_a), len(only_b))
+    paired = [(sa, b[k]) for k, sa in a.items() if k in b]
+    medians = {
+        f: (_median([p[0].get(f) for p in paired]), _median([p[1].get(f) for p in paired]))
+        for f in MEDIANS
+    }
+    return Comparison(rows, len(only_a), len(only_b), medians)
+
+
+def _median(values: Sequence[Any]) -> float:
+    """The median of the finite numbers among ``values`` (None and NaN left out), or NaN."""
+    v = sorted(float(x) for x in values if isinstance(x, (int, float)) and math.isfinite(x))
+    if not v:
+        return math.nan
+    m = len(v) // 2
+    return v[m] if len(v) % 2 else 0.5 * (v[m - 1] + v[m])
 
 
 def markdown_compare(c: Comparison) -> str:
@@ -214,11 +243,22 @@ def markdown_compare(c: Comparison) -> str:
         f"Two-sided exact sign test of the {t.won + t.lost} discordant runs: "
         f"p = {c.p_value:.3g}.",
     ]
+    known = [(n, *c.medians[f]) for f, n in MEDIANS.items() if f in c.medians]
+    if known:
+        lines.append(
+            "Medians over the paired runs, base / new: "
+            + "; ".join(f"{n} {_m(x)} / {_m(y)}" for n, x, y in known)
+            + "."
+        )
     if c.only_base or c.only_new:
         lines.append(
             f"Left out, without a partner: {c.only_base} base runs, {c.only_new} new runs."
         )
     return "\n".join(lines)
+
+
+def _m(v: float) -> str:
+    return "—" if math.isnan(v) else f"{v:.3f} m"
 
 
 def _name(paths: Sequence[str]) -> str:
