@@ -16,7 +16,7 @@ the paired runs (:data:`MEDIANS`): a variant can place better and keep
 fewer.
 
 A run is *kept* as in Table III's robustness table
-(:func:`hll.experiments.table3.markdown`): it ran its whole time
+(:func:`hll.experiments.table3.kept`): it ran its whole time
 (reason ``"duration"``) and ended with the track on the person.
 """
 
@@ -28,8 +28,9 @@ import os
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
+from hll._median import median
 from hll.experiments import command
-from hll.experiments.table3 import JSON_NAME
+from hll.experiments.table3 import JSON_NAME, kept
 
 __all__ = [
     "Comparison",
@@ -51,11 +52,6 @@ MEDIANS = {
     "robot_path_mae_y_m": "robot-path MAE y",
 }
 """Run fields whose medians a comparison reports (issue #13's accuracy targets), and their names."""
-
-
-def kept(summary: Dict[str, Any]) -> bool:
-    """Whether a Table III run kept the person to the end (as the robustness table counts)."""
-    return bool(summary.get("reason") == "duration" and summary.get("track_end_ok"))
 
 
 def load_runs(path: str) -> List[Dict[str, Any]]:
@@ -189,11 +185,9 @@ def compare_runs(
             f"the run sets differ: {len(only_a)} base runs and {len(only_b)} new runs have "
             f"no partner (e.g. {some}); run both on the same scenarios, --reps and --seed"
         )
+    paired = [(key, sa, b[key]) for key, sa in a.items() if key in b]
     counts: Dict[Tuple[str, str], List[int]] = {}
-    for key, sa in a.items():
-        sb = b.get(key)
-        if sb is None:
-            continue
+    for key, sa, sb in paired:
         ka, kb = kept(sa), kept(sb)
         la, lb = sa.get("reason") == "lost", sb.get("reason") == "lost"
         row = counts.setdefault(key[:2], [0] * 7)
@@ -202,9 +196,8 @@ def compare_runs(
     if not counts:
         raise ValueError("no run of one set pairs with a run of the other")
     rows = [Row(env, loop, *c) for (env, loop), c in counts.items()]
-    paired = [(sa, b[k]) for k, sa in a.items() if k in b]
     medians = {
-        f: (_median([p[0].get(f) for p in paired]), _median([p[1].get(f) for p in paired]))
+        f: (_median([p[1].get(f) for p in paired]), _median([p[2].get(f) for p in paired]))
         for f in MEDIANS
     }
     return Comparison(rows, len(only_a), len(only_b), medians)
@@ -212,11 +205,7 @@ def compare_runs(
 
 def _median(values: Sequence[Any]) -> float:
     """The median of the finite numbers among ``values`` (None and NaN left out), or NaN."""
-    v = sorted(float(x) for x in values if isinstance(x, (int, float)) and math.isfinite(x))
-    if not v:
-        return math.nan
-    m = len(v) // 2
-    return v[m] if len(v) % 2 else 0.5 * (v[m - 1] + v[m])
+    return median([float(x) for x in values if isinstance(x, (int, float)) and math.isfinite(x)])
 
 
 def markdown_compare(c: Comparison) -> str:

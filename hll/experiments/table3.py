@@ -495,6 +495,12 @@ def markdown(
     return "\n".join(lines) + "\n"
 
 
+def kept(summary: Dict[str, Any]) -> bool:
+    """Whether a run kept the person to the end: it ran its whole time (reason
+    ``"duration"``) and ended with the track on them (``track_end_ok``)."""
+    return bool(summary.get("reason") == "duration" and summary.get("track_end_ok"))
+
+
 def _robustness(summaries: Sequence[Dict[str, Any]]) -> List[str]:
     """Per scenario and loop over all repetitions: how often the loop kept the person."""
     import numpy as np
@@ -519,7 +525,7 @@ def _robustness(summaries: Sequence[Dict[str, Any]]) -> List[str]:
     for env, loop in groups:
         runs = [s for s in summaries if s["env"] == env and s.get("loop", "ours") == loop]
         ran = sum(s.get("reason") == "duration" for s in runs)
-        kept = sum(bool(s.get("reason") == "duration" and s.get("track_end_ok")) for s in runs)
+        n_kept = sum(kept(s) for s in runs)
 
         def med(key, runs=runs):
             v = [s[key] for s in runs if s.get(key) is not None]
@@ -527,7 +533,7 @@ def _robustness(summaries: Sequence[Dict[str, Any]]) -> List[str]:
 
         lines.append(
             f"| {_row_label(runs[0], loops)} | {len(runs)} | {ran}/{len(runs)} | "
-            f"{kept}/{len(runs)} | {100 * med('track_ok_fraction'):.0f} % | "
+            f"{n_kept}/{len(runs)} | {100 * med('track_ok_fraction'):.0f} % | "
             f"{med('cycles'):.0f} | {_f(med('path_length_m'), 2)} | "
             f"{_f(med('robot_path_mae_x_m'))} / {_f(med('robot_path_mae_y_m'))} | "
             f"{_f(med('robot_path_rmse_m'))} | {_f(med('track_rmse_m'))} | "
