@@ -82,6 +82,64 @@ def summarize(result: RunResult) -> Dict[str, Any]:
     return out
 
 
+BESIDE_DEG = 40.0
+"""Degrees off the robot's heading from which a person is beside it (:func:`loss_moment`)."""
+
+
+def loss_moment(result: RunResult, reach: float) -> Optional[Dict[str, Any]]:
+    """Where the person was when the track left them for good, or None.
+
+    The *loss cycle* is the first from which every cycle's track lies
+    farther than :data:`TRACK_OK_M` from the true person (a cycle without
+    a track counts as off them).  Needs the simulator's truth.
+
+    Parameters
+    ----------
+    result : RunResult
+    reach : float
+        The sonar's range (m): a person farther from the robot is out of
+        its reach.
+
+    Returns
+    -------
+    dict or None
+        ``cycle``, ``time_s``; ``range_m`` and ``bearing_deg``, the person
+        from the robot's true pose at that cycle's record (the end of its
+        second sweep, before its move); ``fixes``, the sources of
+        the fixes fused in it; ``where``: ``"beyond reach"`` (farther than
+        ``reach``), ``"beside"`` (at least :data:`BESIDE_DEG` off the
+        heading) or ``"ahead"``.  None when the last cycle's track is on
+        the person, or no cycle has the truth.
+    """
+    cyc = [c for c in result.cycles if c.person_truth is not None]
+    if not cyc:
+        return None
+    off = [
+        c.track is None
+        or float(np.hypot(*np.subtract(_believed(c), cast(List[float], c.person_truth))))
+        >= TRACK_OK_M
+        for c in cyc
+    ]
+    if not off[-1]:
+        return None
+    k = len(off)
+    while k > 0 and off[k - 1]:
+        k -= 1
+    c = cyc[k]
+    pose = c.pose if c.pose_truth is None else c.pose_truth
+    rel = to_robot(pose, cast(List[float], c.person_truth))
+    rng, bearing = float(np.hypot(*rel)), float(np.degrees(np.arctan2(rel[1], rel[0])))
+    where = "beyond reach" if rng > reach else "beside" if abs(bearing) >= BESIDE_DEG else "ahead"
+    return {
+        "cycle": c.cycle,
+        "time_s": float(c.time),
+        "range_m": rng,
+        "bearing_deg": bearing,
+        "fixes": list(c.fix_sources),
+        "where": where,
+    }
+
+
 def _believed(c: CycleRecord) -> List[float]:
     """Where the track puts the person, in the true world frame.
 

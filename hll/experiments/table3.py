@@ -60,6 +60,7 @@ from hll.config import (
 from hll.experiments import command
 from hll.experiments.campaign import execute, progress
 from hll.optimize import METHODS
+from hll.summary import BESIDE_DEG, loss_moment
 
 PAPER_TABLE3 = {
     "Map1": (13.01, 3.88, 0.0647, 0.0655, 0.0652),
@@ -318,7 +319,9 @@ def run_scenario(
     dict
         :func:`hll.loop.summarize` plus ``env`` (the scenario's name), ``world`` (its
         source), ``map``, ``loop``, ``method``, ``seed``, ``duration_s``, ``png``,
-        ``wall_s``, ``statuses`` (count per status).
+        ``wall_s``, ``statuses`` (count per status), ``loss`` (where the track
+        left the person for good, :func:`hll.summary.loss_moment`; None if it
+        did not).
     """
     from hll.loop import run_loop, summarize
     from hll.mapplot import plot_run
@@ -376,6 +379,7 @@ def run_scenario(
         statuses=statuses,
         collisions=dict(platform.sim.collisions),
         association=association,
+        loss=loss_moment(result, cfg.sim.sonar.max_range),
     )
     return summary
 
@@ -492,6 +496,7 @@ def markdown(
         )
     if len(every) > len(summaries):
         lines += _robustness(every)
+        lines += _losses(every)
     return "\n".join(lines) + "\n"
 
 
@@ -541,6 +546,50 @@ def _robustness(summaries: Sequence[Dict[str, Any]]) -> List[str]:
                 str(sum(bool((s.get("collisions") or {}).get(k)) for s in runs))
                 for k in ("static", "person", "other")
             )
+            + " |"
+        )
+    return lines
+
+
+LOSS_WHERE = ("ahead", "beside", "beyond reach")
+LOSS_FIXES = (("legs", "leg pattern"), ("cluster", "cluster fix"), ("standing", "standing fix"))
+
+
+def _losses(summaries: Sequence[Dict[str, Any]]) -> List[str]:
+    """Per scenario and loop: where the runs not kept lost the person (``loss``)."""
+    lines = [
+        "",
+        "Where the runs not kept lost the person: at the first cycle from which the track "
+        "stays off them (0.3 m or more) to the end (`hll.summary.loss_moment`), the "
+        f"person at the end of its second sweep *ahead* of the robot, *beside* it (at least "
+        f"{BESIDE_DEG:.0f}° off its heading) or *beyond reach* of the sonar, and the fixes "
+        "fused in that cycle (a "
+        "cycle may have two).  *Other*: a run not kept whose last track is on the person "
+        '(it ended "lost" while on them) or without the record.',
+        "",
+        "| scenario | not kept | ahead | beside | beyond reach | no fix | "
+        + " | ".join(f"a {name}" for _, name in LOSS_FIXES)
+        + " | other |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    loops = _loops(summaries)
+    groups = dict.fromkeys((s["env"], s.get("loop", "ours")) for s in summaries)
+    for env, loop in groups:
+        runs = [
+            s
+            for s in summaries
+            if s["env"] == env and s.get("loop", "ours") == loop and not kept(s)
+        ]
+        if not runs:
+            continue
+        got = [s["loss"] for s in runs if isinstance(s.get("loss"), dict)]
+        cells = [sum(g.get("where") == w for g in got) for w in LOSS_WHERE]
+        cells.append(sum(not g.get("fixes") for g in got))
+        cells += [sum(src in (g.get("fixes") or ()) for g in got) for src, _ in LOSS_FIXES]
+        cells.append(len(runs) - len(got))
+        lines.append(
+            f"| {_row_label(runs[0], loops)} | {len(runs)} | "
+            + " | ".join(str(c) for c in cells)
             + " |"
         )
     return lines
