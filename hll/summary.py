@@ -70,9 +70,9 @@ def summarize(result: RunResult) -> Dict[str, Any]:
         out["robot_path_mae_y_m"] = float(np.mean(np.abs(e[:, 1])))
         out["robot_path_rmse_m"] = float(np.sqrt(np.mean(np.sum(e**2, axis=1))))
         out["person_path_length_m"] = float(np.sum(np.linalg.norm(np.diff(truth, axis=0), axis=1)))
-    pairs = [(_believed(c), c.person_truth) for c in cyc if c.track and c.person_truth]
-    if pairs:
-        e = np.array([np.subtract(a, b) for a, b in pairs])
+    errors = [x for x in map(_track_error, cyc) if x is not None]
+    if errors:
+        e = np.array(errors)
         out["track_mae_x_m"] = float(np.mean(np.abs(e[:, 0])))
         out["track_mae_y_m"] = float(np.mean(np.abs(e[:, 1])))
         out["track_rmse_m"] = float(np.sqrt(np.mean(np.sum(e**2, axis=1))))
@@ -114,12 +114,7 @@ def loss_moment(result: RunResult, reach: float) -> Optional[Dict[str, Any]]:
     cyc = [c for c in result.cycles if c.person_truth is not None]
     if not cyc:
         return None
-    off = [
-        c.track is None
-        or float(np.hypot(*np.subtract(_believed(c), cast(List[float], c.person_truth))))
-        >= TRACK_OK_M
-        for c in cyc
-    ]
+    off = [x is None or float(np.hypot(*x)) >= TRACK_OK_M for x in map(_track_error, cyc)]
     if not off[-1]:
         return None
     k = len(off)
@@ -138,6 +133,13 @@ def loss_moment(result: RunResult, reach: float) -> Optional[Dict[str, Any]]:
         "fixes": list(c.fix_sources),
         "where": where,
     }
+
+
+def _track_error(c: CycleRecord) -> Optional[np.ndarray]:
+    """Track minus true person (2,), in the true world frame; None without either."""
+    if not c.track or not c.person_truth:
+        return None
+    return np.subtract(_believed(c), c.person_truth)
 
 
 def _believed(c: CycleRecord) -> List[float]:

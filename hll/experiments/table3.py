@@ -506,6 +506,14 @@ def kept(summary: Dict[str, Any]) -> bool:
     return bool(summary.get("reason") == "duration" and summary.get("track_end_ok"))
 
 
+def _by_scenario(summaries: Sequence[Dict[str, Any]]) -> List[List[Dict[str, Any]]]:
+    """The runs of each scenario and loop, in order of first appearance."""
+    groups: Dict[Tuple[str, str], List[Dict[str, Any]]] = {}
+    for s in summaries:
+        groups.setdefault((s["env"], s.get("loop", "ours")), []).append(s)
+    return list(groups.values())
+
+
 def _robustness(summaries: Sequence[Dict[str, Any]]) -> List[str]:
     """Per scenario and loop over all repetitions: how often the loop kept the person."""
     import numpy as np
@@ -526,9 +534,7 @@ def _robustness(summaries: Sequence[Dict[str, Any]]) -> List[str]:
         "| blocked: wall / person / other |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    groups = dict.fromkeys((s["env"], s.get("loop", "ours")) for s in summaries)
-    for env, loop in groups:
-        runs = [s for s in summaries if s["env"] == env and s.get("loop", "ours") == loop]
+    for runs in _by_scenario(summaries):
         ran = sum(s.get("reason") == "duration" for s in runs)
         n_kept = sum(kept(s) for s in runs)
 
@@ -563,9 +569,8 @@ def _losses(summaries: Sequence[Dict[str, Any]]) -> List[str]:
         "stays off them (0.3 m or more) to the end (`hll.summary.loss_moment`), the "
         f"person at the end of its second sweep *ahead* of the robot, *beside* it (at least "
         f"{BESIDE_DEG:.0f}° off its heading) or *beyond reach* of the sonar, and the fixes "
-        "fused in that cycle (a "
-        "cycle may have two).  *Other*: a run not kept whose last track is on the person "
-        '(it ended "lost" while on them) or without the record.',
+        "fused in that cycle (a cycle may have two).  *Other*: a run not kept whose last "
+        'track is on the person (it ended "lost" while on them) or without the record.',
         "",
         "| scenario | not kept | ahead | beside | beyond reach | no fix | "
         + " | ".join(f"a {name}" for _, name in LOSS_FIXES)
@@ -573,13 +578,8 @@ def _losses(summaries: Sequence[Dict[str, Any]]) -> List[str]:
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     loops = _loops(summaries)
-    groups = dict.fromkeys((s["env"], s.get("loop", "ours")) for s in summaries)
-    for env, loop in groups:
-        runs = [
-            s
-            for s in summaries
-            if s["env"] == env and s.get("loop", "ours") == loop and not kept(s)
-        ]
+    for every in _by_scenario(summaries):
+        runs = [s for s in every if not kept(s)]
         if not runs:
             continue
         got = [s["loss"] for s in runs if isinstance(s.get("loss"), dict)]
