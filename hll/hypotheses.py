@@ -117,9 +117,10 @@ class Hypotheses:
             for cand in cands:
                 _, _, idx, source = cand
                 child = copy.copy(b.track)
-                t, p, _ = fixed = fuse(child, pose, ex, cand[1:], config)
+                sigma = fix_sigma(scan, idx, config)
+                t, p, _ = fixed = fuse(child, pose, ex, cand[1:], config, sigma)
                 score = b.score + math.log(pd / clutter[source])
-                score += b.track.log_likelihood(t, p, fix_sigma(scan, idx, config))
+                score += b.track.log_likelihood(t, p, sigma)
                 children.append(_Branch(score, child, b.fixes + [fixed], True))
                 if n == 0 and cand is choice:
                     default = children[-1]

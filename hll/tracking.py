@@ -528,14 +528,18 @@ def fuse(
     ex: LegExtraction,
     fix: Tuple[np.ndarray, np.ndarray, str],
     config: Config,
+    sigma: Optional[float] = None,
 ) -> Fix:
     """Fuse one scan's ``(position (robot frame), indices, source)`` into ``tracker``.
 
-    Dated by its readings, in the world frame, trusted to :func:`fix_sigma`.
+    Dated by its readings, in the world frame, trusted to ``sigma`` (m;
+    default :func:`fix_sigma`).
     """
     pos, idx, source = fix
     t, p = ex.scan.time_of(idx), to_world(pose, pos)
-    tracker.update(t, p, sigma=fix_sigma(ex.scan, idx, config))
+    if sigma is None:
+        sigma = fix_sigma(ex.scan, idx, config)
+    tracker.update(t, p, sigma=sigma)
     tracker.source = source
     return t, p, source
 
