@@ -110,6 +110,46 @@ def static_cluster_elimination(
     return moving_ref, moving_cur, doublets
 
 
+def common_span(scan: Scan, clusters: Clusters, other: Scan) -> Clusters:
+    """``clusters`` of ``scan`` with centroids over the bearings ``other`` covered too.
+
+    For SCE (Eq. 1) on a pair whose sweeps cover different sectors: a
+    cluster reaching beyond the other sweep's first or last bearing has its
+    centroid taken from its readings within them, so that a static object
+    cut by one sweep's edge is compared with what the other sweep saw of
+    it.  A cluster with no reading within them keeps its centroid.  The
+    labels are unchanged.
+
+    Parameters
+    ----------
+    scan : Scan
+        The sweep ``clusters`` come from (:func:`cluster_scan`).
+    clusters : Clusters
+    other : Scan
+        The pair's other sweep.
+
+    Returns
+    -------
+    Clusters
+        ``clusters`` itself when ``other`` has no bearings or nothing changes.
+    """
+    if clusters.n_clusters == 0 or len(other) == 0:
+        return clusters
+    lo, hi = float(np.min(other.bearings)), float(np.max(other.bearings))
+    ok = scan.valid
+    b = scan.bearings[ok]
+    inside = (b >= lo - 1e-9) & (b <= hi + 1e-9)
+    if inside.all():
+        return clusters
+    pts, lab = scan.points(), clusters.labels[ok]
+    centroids = clusters.centroids.copy()
+    for k in np.unique(lab[(lab >= 0) & ~inside]):
+        m = (lab == k) & inside
+        if m.any():
+            centroids[k] = pts[m].mean(axis=0)
+    return Clusters(clusters.labels, centroids)
+
+
 def still_readings(scan: Scan, other: Scan, radius: float) -> np.ndarray:
     """Per-reading SCE: which readings of ``scan`` did not move since ``other``.
 

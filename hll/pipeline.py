@@ -14,6 +14,7 @@ from hll._rng import resolve_rng
 from hll.clustering import (
     Clusters,
     cluster_scan,
+    common_span,
     moving_readings,
     stance_candidates,
     static_cluster_elimination,
@@ -435,7 +436,11 @@ def extract_legs(
     cfg = config or DEFAULT
     cc = cfg.cluster
     c_ref, c_cur = cluster_scan(ref, cc), cluster_scan(cur, cc)
-    if motion is None:
+    if motion is None and cc.sce_common_span:
+        m_ref, m_cur, _ = static_cluster_elimination(
+            common_span(ref, c_ref, cur), common_span(cur, c_cur, ref), cc.rd_th
+        )
+    elif motion is None:
         m_ref, m_cur, _ = static_cluster_elimination(c_ref, c_cur, cc.rd_th)
     else:
         c_mot = cluster_scan(motion, cc)

@@ -41,8 +41,9 @@ def test_paper_config_sets_only_the_paper_deviations():
     assert PAPER == paper_config(DEFAULT)
     assert not PAPER.legs.fws_separate and not PAPER.legs.still_slack
     assert PAPER.match.centres == "off"
+    assert not PAPER.cluster.sce_common_span and DEFAULT.cluster.sce_common_span
     assert DEFAULT.legs.fws_separate and DEFAULT.legs.still_slack
-    same = replace(PAPER, legs=DEFAULT.legs, match=DEFAULT.match)
+    same = replace(PAPER, cluster=DEFAULT.cluster, legs=DEFAULT.legs, match=DEFAULT.match)
     assert replace(same, match=replace(same.match, centres=DEFAULT.match.centres)) == replace(
         DEFAULT, match=replace(DEFAULT.match, centres=DEFAULT.match.centres)
     )

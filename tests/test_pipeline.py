@@ -11,13 +11,14 @@ from hypothesis.extra.numpy import arrays
 from hll.clustering import (
     Clusters,
     cluster_scan,
+    common_span,
     dbscan_eps,
     moving_readings,
     stance_candidates,
     static_cluster_elimination,
     still_readings,
 )
-from hll.config import DEFAULT, ClusterConfig
+from hll.config import DEFAULT, PAPER, ClusterConfig
 from hll.match import STATUSES
 from hll.pipeline import extract_legs, localize, localize_scans
 from hll.scan import Scan
@@ -77,6 +78,50 @@ def test_sce_removes_static_and_keeps_moving():
     assert np.all(
         np.isin(np.flatnonzero(refined.valid), np.flatnonzero(ca.labels == np.flatnonzero(ma)[0]))
     )
+
+
+def _sector_sweep(lo_deg, hi_deg, circles, seed):
+    b = np.radians(np.arange(lo_deg, hi_deg + 0.1, 3.0))
+    rng = np.random.default_rng(seed)
+    r = cone_ranges(b, circles)
+    return Scan(b, np.round((r + rng.normal(0, 0.003, r.shape)) / 0.003) * 0.003)
+
+
+# a chair leg at 45 cm, 30° left: on the edge of a sweep over -60..30°, inside one over -30..60°
+POST = (0.45 * np.cos(np.radians(30)), 0.45 * np.sin(np.radians(30)), 0.03)
+
+
+def test_sce_over_the_common_span_keeps_a_post_cut_by_a_sector_edge_static():
+    a = _sector_sweep(-60, 30, [POST], 1)
+    b = _sector_sweep(-30, 60, [POST], 2)
+    ca, cb = cluster_scan(a), cluster_scan(b)
+    assert ca.n_clusters == cb.n_clusters == 1
+    rd = ClusterConfig().rd_th
+    ma, mb, _ = static_cluster_elimination(ca, cb, rd)
+    assert ma[0] and mb[0]  # whole clusters: the cut shifts the centroid (6.5 cm)
+    sa, sb = common_span(a, ca, b), common_span(b, cb, a)
+    np.testing.assert_array_equal(sa.labels, ca.labels)
+    ma, mb, doublets = static_cluster_elimination(sa, sb, rd)
+    assert doublets == [(0, 0)] and not ma[0] and not mb[0]
+    # in the pipeline: the default compares over the common span, the paper's Eq. 1 does not
+    assert not extract_legs(a, b)[0].moving[0]
+    assert extract_legs(a, b, config=PAPER)[0].moving[0]
+
+
+def test_common_span_changes_nothing_when_the_sweeps_cover_the_same_bearings():
+    a = _sector_sweep(-60, 60, [POST, (0.5, -0.1, 0.06)], 1)
+    b = _sector_sweep(-60, 60, [POST, (0.45, -0.1, 0.06)], 2)
+    ca = cluster_scan(a)
+    assert common_span(a, ca, b) is ca
+    empty = Clusters(np.full(len(a), -1), np.empty((0, 2)))
+    assert common_span(a, empty, b) is empty
+    # a cluster wholly outside the other sweep keeps its centroid
+    c = _sector_sweep(-60, 0, [(0.5, -0.1, 0.06)], 3)
+    far = _sector_sweep(-60, 60, [POST], 4)
+    cf = cluster_scan(far)
+    got = common_span(far, cf, c)
+    np.testing.assert_array_equal(got.centroids, cf.centroids)
+    assert not PAPER.cluster.sce_common_span and DEFAULT.cluster.sce_common_span
 
 
 def test_sce_without_clusters():

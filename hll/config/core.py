@@ -55,7 +55,8 @@ def paper_config(config: Optional[Config] = None) -> Config:
 
     EFBLR's FWS is a triplet only (``LegConfig.fws_separate`` False) and
     the moving-leg slacks stay off scans of still legs (``still_slack``
-    False: the static protocol's sweeps); matching is sNDT alone
+    False: the static protocol's sweeps); SCE takes whole clusters
+    (``ClusterConfig.sce_common_span`` False); matching is sNDT alone
     (``MatchConfig.centres = "off"``) and ``"ok"`` means the optimizer
     converged (``MatchConfig.status = "converged"``).  ``hll match --paper``, Table II and
     Fig. 8 use it.  Everything the paper leaves open keeps ``config``'s
@@ -64,6 +65,7 @@ def paper_config(config: Optional[Config] = None) -> Config:
     cfg = config or DEFAULT
     return replace(
         cfg,
+        cluster=replace(cfg.cluster, sce_common_span=False),
         legs=replace(cfg.legs, fws_separate=False, still_slack=False),
         match=replace(cfg.match, centres="off", status="converged"),
     )

@@ -59,6 +59,16 @@ class ClusterConfig:
         (``hll.pipeline``), whose new patterns join the others.  Our
         addition; 0 disables it.  0.03 m: above a sonar's jitter of about
         1 cm.  See docs/tuning.md#clusterconfig-split_radius.
+    sce_common_span : bool
+        SCE compares each cluster's centroid over the bearings both sweeps
+        of the pair covered (:func:`hll.clustering.common_span`).  Our
+        addition: the loop centres each sweep's sector on its own
+        prediction, so a static post or wall end at a sector's edge is cut
+        differently in the two sweeps, its centroid shifts, and Eq. 1
+        calls it moving: a leg-sized decoy.  A no-op when both sweeps cover
+        the same bearings (the paper's whole sweeps); False gives the
+        paper's Eq. 1 on whole clusters.  See
+        docs/tuning.md#clusterconfig-sce_common_span.
     """
 
     eps: float = 0.05
@@ -67,6 +77,7 @@ class ClusterConfig:
     rd_th: float = 0.03
     stance_radius: float = 0.5
     split_radius: float = 0.03
+    sce_common_span: bool = True
 
 
 @dataclass(frozen=True)
