@@ -436,12 +436,11 @@ def extract_legs(
     cfg = config or DEFAULT
     cc = cfg.cluster
     c_ref, c_cur = cluster_scan(ref, cc), cluster_scan(cur, cc)
-    if motion is None and cc.sce_common_span:
-        m_ref, m_cur, _ = static_cluster_elimination(
-            common_span(ref, c_ref, cur), common_span(cur, c_cur, ref), cc.rd_th
-        )
-    elif motion is None:
-        m_ref, m_cur, _ = static_cluster_elimination(c_ref, c_cur, cc.rd_th)
+    if motion is None:
+        a, b = c_ref, c_cur
+        if cc.sce_common_span:
+            a, b = common_span(ref, c_ref, cur), common_span(cur, c_cur, ref)
+        m_ref, m_cur, _ = static_cluster_elimination(a, b, cc.rd_th)
     else:
         c_mot = cluster_scan(motion, cc)
         m_ref, _, _ = static_cluster_elimination(c_ref, c_mot, cc.rd_th)

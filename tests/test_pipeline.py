@@ -27,10 +27,10 @@ from hll.sim import cone_ranges, leg_pair_scan
 BEARINGS = np.radians(np.arange(-90.0, 90.1, 2.0))
 
 
-def sweep(circles, seed):
+def sweep(circles, seed, bearings=BEARINGS):
     rng = np.random.default_rng(seed)
-    r = cone_ranges(BEARINGS, circles)
-    return Scan(BEARINGS, np.round((r + rng.normal(0, 0.003, r.shape)) / 0.003) * 0.003)
+    r = cone_ranges(bearings, circles)
+    return Scan(bearings, np.round((r + rng.normal(0, 0.003, r.shape)) / 0.003) * 0.003)
 
 
 def test_dbscan_labels_clusters_and_drops_noise():
@@ -81,10 +81,7 @@ def test_sce_removes_static_and_keeps_moving():
 
 
 def _sector_sweep(lo_deg, hi_deg, circles, seed):
-    b = np.radians(np.arange(lo_deg, hi_deg + 0.1, 3.0))
-    rng = np.random.default_rng(seed)
-    r = cone_ranges(b, circles)
-    return Scan(b, np.round((r + rng.normal(0, 0.003, r.shape)) / 0.003) * 0.003)
+    return sweep(circles, seed, np.radians(np.arange(lo_deg, hi_deg + 0.1, 3.0)))
 
 
 # a chair leg at 45 cm, 30° left: on the edge of a sweep over -60..30°, inside one over -30..60°
